@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.22)
+project(motopt VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+add_compile_options(-Wall -Wextra)
+
+option(MOTOPT_BUILD_TESTS "Build tests and benchmarks" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(urdfdom REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+# Ipopt 3.11 ships no CMake config; pkg-config gives /usr/include/coin.
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# Version and git commit baked into the binary (part of every case's hash).
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE MOTOPT_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT MOTOPT_GIT_COMMIT)
+  set(MOTOPT_GIT_COMMIT "unknown")
+endif()
+configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/motopt/version.hpp @ONLY)
+
+file(GLOB MOTOPT_LIB_SOURCES CONFIGURE_DEPENDS
+     src/model/*.cpp src/dynamics/*.cpp src/trajectory/*.cpp src/problem/*.cpp
+     src/solver/*.cpp src/study/*.cpp src/store/*.cpp)
+add_library(motopt_lib STATIC ${MOTOPT_LIB_SOURCES})
+target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus
+                      OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT nlohmann_json::nlohmann_json)
+target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
+target_compile_definitions(motopt_lib PUBLIC MOTOPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+file(GLOB MOTOPT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(motopt ${MOTOPT_CLI_SOURCES})
+target_link_libraries(motopt PRIVATE motopt_lib CLI11::CLI11)
+
+if(MOTOPT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,83 @@
+// motopt dynamics: inverse dynamics of one state, printed as JSON.
+#include <cmath>
+#include <fstream>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "dynamics/rnea.hpp"
+#include "model/errors.hpp"
+#include "model/model.hpp"
+
+namespace motopt::cli {
+namespace {
+
+struct DynamicsOptions {
+  std::string robot, root, state;
+  double cr = 100.0;
+};
+
+/// Reads {"q": {JOINT: rad}, "qd": {...}, "qdd": {...}}; joints left out are 0.
+void read_state(const std::string& path, const Model& model, Eigen::VectorXd& q, Eigen::VectorXd& qd,
+                Eigen::VectorXd& qdd) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open state file");
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(path + ": invalid JSON: " + e.what());
+  }
+  if (!doc.is_object()) throw InputError(path + ": expected an object with keys q, qd, qdd");
+  q.setZero(model.nq), qd.setZero(model.nq), qdd.setZero(model.nq);
+  for (const auto& [key, value] : doc.items()) {
+    Eigen::VectorXd* target = key == "q" ? &q : key == "qd" ? &qd : key == "qdd" ? &qdd : nullptr;
+    if (!target) throw InputError(path + ": unknown key '" + key + "' (expected q, qd, qdd)");
+    if (!value.is_object()) throw InputError(path + ": '" + key + "' must be an object {joint: value}");
+    for (const auto& [joint, x] : value.items()) {
+      int k;
+      try {
+        k = model.joint_index(joint);
+      } catch (const InputError& e) {
+        throw InputError(path + ": '" + key + "': " + e.what());
+      }
+      if (!x.is_number() || !std::isfinite(x.get<double>()))
+        throw InputError(path + ": '" + key + "." + joint + "': expected a finite number");
+      (*target)[k] = x.get<double>();
+    }
+  }
+}
+
+void run_dynamics(const DynamicsOptions& o) {
+  if (!std::isfinite(o.cr) || o.cr < 0.0) throw InputError("--cr: must be a finite number ≥ 0");
+  const Model model = load_model(o.robot, o.root.empty() ? std::nullopt : std::optional<std::string>(o.root));
+  Eigen::VectorXd q, qd, qdd;
+  read_state(o.state, model, q, qd, qdd);
+  dynamics::Data data(model);
+  const auto friction = dynamics::JointFriction::from_model(model, o.cr);
+  dynamics::rnea(model, data, friction, q, qd, qdd);
+
+  nlohmann::ordered_json out;
+  out["robot"] = model.name;
+  for (int k = 0; k < model.nq; ++k) out["tau_rigid"][model.joint_names[k]] = data.tau_rigid[k];
+  for (int k = 0; k < model.nq; ++k) out["tau"][model.joint_names[k]] = data.tau[k];
+  out["base_wrench"]["link"] = model.root_link;
+  out["base_wrench"]["force"] = {data.base_wrench[3], data.base_wrench[4], data.base_wrench[5]};
+  out["base_wrench"]["moment"] = {data.base_wrench[0], data.base_wrench[1], data.base_wrench[2]};
+  std::cout << out.dump(2) << "\n";
+}
+
+}  // namespace
+
+void add_dynamics_command(CLI::App& app) {
+  auto o = std::make_shared<DynamicsOptions>();
+  CLI::App* sub = app.add_subcommand("dynamics", "Inverse dynamics (joint torques, base wrench) of one state, as JSON");
+  sub->add_option("--robot", o->robot, "URDF file")->required();
+  sub->add_option("--root", o->root, "link fixed to the world (default: the URDF root)");
+  sub->add_option("--cr", o->cr, "regularization stiffness of the dry friction, eq. (12), s/rad")->capture_default_str();
+  sub->add_option("--state", o->state, "STATE.json: {\"q\": {JOINT: rad}, \"qd\": {...}, \"qdd\": {...}}")->required();
+  sub->callback([o] { run_dynamics(*o); });
+}
+
+}  // namespace motopt::cli

@@ -1,0 +1,9 @@
+#pragma once
+// One function per subcommand; main.cpp only wires CLI11 to them.
+#include <CLI/CLI.hpp>
+
+namespace motopt::cli {
+
+void add_dynamics_command(CLI::App& app);
+
+}  // namespace motopt::cli

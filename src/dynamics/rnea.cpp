@@ -1,0 +1,207 @@
+#include "dynamics/rnea.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace motopt::dynamics {
+
+JointFriction JointFriction::from_model(const Model& model, double cr, double ud_scale, double uv_scale) {
+  return {model.ud * ud_scale, model.uv * uv_scale, cr};
+}
+
+Data::Data(const Model& model)
+    : X_W_body(model.nq),
+      S(model.nq, Vector6::Zero()),
+      v(model.nq, Vector6::Zero()),
+      a(model.nq, Vector6::Zero()),
+      f(model.nq, Vector6::Zero()),
+      F(model.nq, Vector6::Zero()),
+      tau_rigid(Eigen::VectorXd::Zero(model.nq)),
+      tau(Eigen::VectorXd::Zero(model.nq)),
+      base_wrench(Vector6::Zero()),
+      dS_dt(model.nq, Vector6::Zero()),
+      d2S_dt2(model.nq, Vector6::Zero()),
+      Ic(model.nq, Matrix6::Zero()),
+      Bc(model.nq, Matrix6::Zero()),
+      G(model.nq, Vector6::Zero()),
+      H(model.nq, Vector6::Zero()),
+      K(model.nq, Vector6::Zero()),
+      dtau_dq(Eigen::MatrixXd::Zero(model.nq, model.nq)),
+      dtau_dqd(Eigen::MatrixXd::Zero(model.nq, model.nq)),
+      dtau_dqdd(Eigen::MatrixXd::Zero(model.nq, model.nq)),
+      dwrench_dq(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)),
+      dwrench_dqd(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)),
+      dwrench_dqdd(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)) {}
+
+namespace {
+
+/// Spatial acceleration of the fixed root: −g (RBDA §5.3, gravity as a fictitious base acceleration).
+Vector6 root_acceleration() {
+  Vector6 a0 = Vector6::Zero();
+  a0[5] = kGravity;
+  return a0;
+}
+
+/// I·m for an inertia given by mass, CoM c and I_com in W (RBDA eq. 2.63 applied without forming 6×6).
+inline Vector6 inertia_times(double mass, const Vector3& c, const Matrix3& I_com, const Vector6& m) {
+  const Vector3 w = m.head<3>();
+  const Vector3 lin = mass * (m.tail<3>() + w.cross(c));  // m · (velocity of the CoM point)
+  Vector6 h;
+  h.head<3>() = I_com * w + c.cross(lin);
+  h.tail<3>() = lin;
+  return h;
+}
+
+/// Forward pass shared by rnea and rnea_derivatives; also fills the body forces f_k.
+/// With `keep_inertia`, stores each body's 6×6 inertia in W into data.Ic and B_k into data.Bc
+/// (composited afterwards by the caller).
+void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                  const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& qdd,
+                  bool keep_inertia) {
+  const Vector6 a0 = root_acceleration();
+  for (int k = 0; k < model.nq; ++k) {
+    const int p = model.parent[k];
+    const Pose& X_W_p = p < 0 ? Pose{} : d.X_W_body[p];
+    Pose& X_W_k = d.X_W_body[k];
+    const Pose& X_p_j = model.X_parent_joint[k];
+    X_W_k.R.noalias() = X_W_p.R * (X_p_j.R * axis_rotation(model.axis[k], q[k]));
+    X_W_k.p = X_W_p.p + X_W_p.R * X_p_j.p;
+    const Vector3 w = X_W_k.R * model.axis[k];
+    d.S[k].head<3>() = w;
+    d.S[k].tail<3>() = X_W_k.p.cross(w);
+
+    const Vector6 v_p = p < 0 ? Vector6::Zero() : d.v[p];
+    const Vector6 a_p = p < 0 ? a0 : d.a[p];
+    d.v[k] = v_p + d.S[k] * qd[k];
+    d.dS_dt[k] = cross_motion(v_p, d.S[k]);  // Ψ̇_k = v_p × S_k = v_k × S_k
+    d.a[k] = a_p + d.S[k] * qdd[k] + d.dS_dt[k] * qd[k];
+
+    const Inertia& Ib = model.inertia[k];
+    const Vector3 c = X_W_k.act(Ib.com);
+    const Matrix3 I_com = X_W_k.R * Ib.I_com * X_W_k.R.transpose();
+    const Vector6 h = inertia_times(Ib.mass, c, I_com, d.v[k]);
+    d.f[k] = inertia_times(Ib.mass, c, I_com, d.a[k]) + cross_force(d.v[k], h);
+    d.F[k] = d.f[k];
+
+    if (keep_inertia) {
+      d.d2S_dt2[k] = cross_motion(a_p, d.S[k]) + cross_motion(v_p, d.dS_dt[k]);
+      const Inertia Iw{Ib.mass, c, I_com};
+      const Matrix6 I6 = Iw.matrix();
+      d.Ic[k] = I6;
+      // B_k x = v ×* (I x) − I (v × x) + x ×* (I v)
+      d.Bc[k].noalias() = crf_matrix(d.v[k]) * I6;
+      d.Bc[k].noalias() -= I6 * (-crm_right_matrix(d.v[k]));
+      d.Bc[k] += crf_right_matrix(h);
+    }
+  }
+}
+
+/// Backward pass: subtree forces, joint torques, base wrench.
+void backward_pass(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                   bool composite) {
+  d.base_wrench = inertia_times(model.root_inertia.mass, model.root_inertia.com, model.root_inertia.I_com,
+                                root_acceleration());
+  for (int k = model.nq - 1; k >= 0; --k) {
+    d.tau_rigid[k] = d.S[k].dot(d.F[k]);
+    const int p = model.parent[k];
+    if (p >= 0) {
+      d.F[p] += d.F[k];
+      if (composite) {
+        d.Ic[p] += d.Ic[k];
+        d.Bc[p] += d.Bc[k];
+      }
+    } else {
+      d.base_wrench += d.F[k];
+    }
+  }
+  // eq. (12)
+  for (int k = 0; k < model.nq; ++k)
+    d.tau[k] = d.tau_rigid[k] + (2.0 * fr.ud[k] / std::numbers::pi) * std::atan(fr.cr * qd[k]) + fr.uv[k] * qd[k];
+}
+
+}  // namespace
+
+void forward_kinematics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  for (int k = 0; k < model.nq; ++k) {
+    const int p = model.parent[k];
+    const Pose& X_W_p = p < 0 ? Pose{} : d.X_W_body[p];
+    const Pose& X_p_j = model.X_parent_joint[k];
+    d.X_W_body[k].R.noalias() = X_W_p.R * (X_p_j.R * axis_rotation(model.axis[k], q[k]));
+    d.X_W_body[k].p = X_W_p.p + X_W_p.R * X_p_j.p;
+    const Vector3 w = d.X_W_body[k].R * model.axis[k];
+    d.S[k].head<3>() = w;
+    d.S[k].tail<3>() = d.X_W_body[k].p.cross(w);
+  }
+}
+
+void rnea(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& q,
+          const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& qdd) {
+  forward_pass(model, d, q, qd, qdd, false);
+  backward_pass(model, d, fr, qd, false);
+}
+
+void rnea_derivatives(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& qdd) {
+  forward_pass(model, d, q, qd, qdd, true);
+  backward_pass(model, d, fr, qd, true);
+
+  for (int j = 0; j < model.nq; ++j) {
+    const Vector6 IcS = d.Ic[j] * d.S[j];
+    d.K[j] = IcS;
+    d.G[j].noalias() = d.Ic[j] * d.d2S_dt2[j] + d.Bc[j] * d.dS_dt[j];
+    d.G[j] += cross_force(d.S[j], d.F[j]);
+    d.H[j].noalias() = 2.0 * (d.Ic[j] * d.dS_dt[j]) + d.Bc[j] * d.S[j];
+    d.dwrench_dq.col(j) = d.G[j];
+    d.dwrench_dqd.col(j) = d.H[j];
+    d.dwrench_dqdd.col(j) = d.K[j];
+  }
+  for (int i = 0; i < model.nq; ++i) {
+    const Vector6 SI = d.Ic[i] * d.S[i];                 // Ic symmetric: S_iᵀ Ic_i
+    const Vector6 SB = d.Bc[i].transpose() * d.S[i];     // (S_iᵀ Bc_i)ᵀ
+    for (int j : model.support[i]) {                     // j ≼ i
+      d.dtau_dq(i, j) = SI.dot(d.d2S_dt2[j]) + SB.dot(d.dS_dt[j]);
+      d.dtau_dqd(i, j) = 2.0 * SI.dot(d.dS_dt[j]) + SB.dot(d.S[j]);
+      d.dtau_dqdd(i, j) = SI.dot(d.S[j]);
+      if (j != i) {                                      // j ≺ i: row j, column i
+        d.dtau_dq(j, i) = d.S[j].dot(d.G[i]);
+        d.dtau_dqd(j, i) = d.S[j].dot(d.H[i]);
+        d.dtau_dqdd(j, i) = d.S[j].dot(d.K[i]);
+      }
+    }
+  }
+  // eq. (12): ∂/∂q̇ of the friction terms.
+  for (int k = 0; k < model.nq; ++k) {
+    const double x = fr.cr * qd[k];
+    d.dtau_dqd(k, k) += (2.0 * fr.ud[k] / std::numbers::pi) * fr.cr / (1.0 + x * x) + fr.uv[k];
+  }
+}
+
+Pose link_pose(const Model& model, const Data& d, int link) {
+  const LinkFrame& lf = model.links[link];
+  if (lf.body < 0) return lf.X_body_link;
+  return d.X_W_body[lf.body] * lf.X_body_link;
+}
+
+void link_jacobian(const Model& model, const Data& d, int link, Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
+  J.setZero();
+  const LinkFrame& lf = model.links[link];
+  if (lf.body < 0) return;
+  const Vector3 p = link_pose(model, d, link).p;
+  for (int j : model.support[lf.body]) {
+    const Vector3 w = d.S[j].head<3>();
+    J.col(j).head<3>() = w;
+    J.col(j).tail<3>() = d.S[j].tail<3>() + w.cross(p);  // velocity of the point p: v_O + ω × p
+  }
+}
+
+Vector3 center_of_mass(const Model& model, const Data& d) {
+  Vector3 mc = model.root_inertia.mass * model.root_inertia.com;
+  double m = model.root_inertia.mass;
+  for (int k = 0; k < model.nq; ++k) {
+    mc += model.inertia[k].mass * d.X_W_body[k].act(model.inertia[k].com);
+    m += model.inertia[k].mass;
+  }
+  return mc / m;
+}
+
+}  // namespace motopt::dynamics

@@ -1,0 +1,43 @@
+#pragma once
+// Recursive Newton–Euler inverse dynamics (RBDA §5.3) in the world frame, with the base wrench
+// and regularized joint friction, and its analytic derivatives.
+#include <Eigen/Core>
+
+#include "dynamics/data.hpp"
+
+namespace motopt::dynamics {
+
+/// Forward kinematics: data.X_W_body and data.S from q (model order, rad).
+void forward_kinematics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q);
+
+/// Eq. (11)–(12): fills data.tau_rigid (um), data.tau (u) and data.base_wrench for the motion
+/// (q, qd, qdd) (rad, rad/s, rad/s²). The base wrench includes the root body's own weight.
+void rnea(const Model& model, Data& data, const JointFriction& friction,
+          const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+          const Eigen::Ref<const Eigen::VectorXd>& qdd);
+
+/// rnea() plus the derivatives of u and of the base wrench with respect to q, qd and qdd.
+/// Only the pairs (i, j) with model.related(i, j) are computed (a joint's torque depends only on its
+/// ancestors' and descendants' joints); the other entries stay zero.
+/// The identities used, with j ≼ i meaning j is an ancestor of i or i itself (derived in world frame,
+/// cf. Carpentier & Mansard, RSS 2018):
+///   j ≼ i: ∂τ_i/∂q_j = S_iᵀ(Ic_i Ψ̈_j + Bc_i Ψ̇_j),  ∂τ_i/∂q̇_j = S_iᵀ(2 Ic_i Ψ̇_j + Bc_i S_j)
+///   i ≺ j: ∂τ_i/∂q_j = S_iᵀ G_j,  G_j = Ic_j Ψ̈_j + Bc_j Ψ̇_j + S_j ×* F_j
+///          ∂τ_i/∂q̇_j = S_iᵀ H_j,  H_j = 2 Ic_j Ψ̇_j + Bc_j S_j
+///   ∂τ/∂q̈ = M (CRBA), ∂(base wrench)/∂(q_j, q̇_j, q̈_j) = (G_j, H_j, Ic_j S_j).
+void rnea_derivatives(const Model& model, Data& data, const JointFriction& friction,
+                      const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                      const Eigen::Ref<const Eigen::VectorXd>& qdd);
+
+/// Pose of a URDF link frame in W, after forward_kinematics.
+Pose link_pose(const Model& model, const Data& data, int link);
+
+/// Jacobian of a link frame (rows: angular velocity, then the velocity of the link origin, in W)
+/// with respect to q, after forward_kinematics. J_out is 6 × nq; columns of joints that are not
+/// ancestors of the link are zero.
+void link_jacobian(const Model& model, const Data& data, int link, Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J_out);
+
+/// Whole-robot centre of mass in W, after forward_kinematics.
+Vector3 center_of_mass(const Model& model, const Data& data);
+
+}  // namespace motopt::dynamics
