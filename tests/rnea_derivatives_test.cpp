@@ -1,0 +1,101 @@
+// Analytic RNEA derivatives against central finite differences, on every robot and root.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "dynamics/rnea.hpp"
+#include "test_util.hpp"
+
+namespace motopt {
+namespace {
+
+using dynamics::Data;
+using dynamics::JointFriction;
+using Matrix6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+
+// Central differences with h = 1e-6 are accurate to ~h²·|f'''| + eps/h ≈ 1e-10 relative here.
+constexpr double kStep = 1e-6;
+constexpr double kFdRelTol = 1e-6;
+
+struct Case {
+  std::string urdf;
+  std::string root;  // empty = URDF root
+};
+
+class RneaDerivatives : public ::testing::TestWithParam<Case> {};
+
+/// Finite-difference Jacobians of (τ, base wrench) w.r.t. one of q, qd, qdd (which = 0, 1, 2).
+void fd_jacobian(const Model& model, const JointFriction& fr, const test::RandomState& st, int which,
+                 Eigen::MatrixXd& J_tau, Matrix6X& J_wrench) {
+  Data d(model);
+  J_tau.resize(model.nq, model.nq);
+  J_wrench.resize(6, model.nq);
+  for (int j = 0; j < model.nq; ++j) {
+    test::RandomState p = st, m = st;
+    Eigen::VectorXd* vp = which == 0 ? &p.q : which == 1 ? &p.qd : &p.qdd;
+    Eigen::VectorXd* vm = which == 0 ? &m.q : which == 1 ? &m.qd : &m.qdd;
+    (*vp)[j] += kStep;
+    (*vm)[j] -= kStep;
+    dynamics::rnea(model, d, fr, p.q, p.qd, p.qdd);
+    const Eigen::VectorXd tp = d.tau;
+    const Vector6 wp = d.base_wrench;
+    dynamics::rnea(model, d, fr, m.q, m.qd, m.qdd);
+    J_tau.col(j) = (tp - d.tau) / (2 * kStep);
+    J_wrench.col(j) = (wp - d.base_wrench) / (2 * kStep);
+  }
+}
+
+TEST_P(RneaDerivatives, MatchCentralFiniteDifferencesAndSkippedBlocksAreZero) {
+  const Model model = load_model(test::robot_path(GetParam().urdf),
+                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
+  JointFriction fr = JointFriction::from_model(model, 10.0);
+  fr.ud.array() += 0.5;  // exercise eq. (12) on every joint
+  fr.uv.array() += 0.2;
+  Data d(model);
+  std::mt19937 rng(7);
+  for (int s = 0; s < 10; ++s) {
+    const auto st = test::random_state(model, rng);
+    dynamics::rnea_derivatives(model, d, fr, st.q, st.qd, st.qdd);
+    const Eigen::MatrixXd* analytic[3] = {&d.dtau_dq, &d.dtau_dqd, &d.dtau_dqdd};
+    const Matrix6X* analytic_w[3] = {&d.dwrench_dq, &d.dwrench_dqd, &d.dwrench_dqdd};
+    const char* names[3] = {"q", "qd", "qdd"};
+    for (int which = 0; which < 3; ++which) {
+      Eigen::MatrixXd J;
+      Matrix6X Jw;
+      fd_jacobian(model, fr, st, which, J, Jw);
+      const double scale = std::max(1.0, J.cwiseAbs().maxCoeff());
+      for (int i = 0; i < model.nq; ++i)
+        for (int j = 0; j < model.nq; ++j) {
+          ASSERT_NEAR((*analytic[which])(i, j), J(i, j), kFdRelTol * scale)
+              << "dtau_d" << names[which] << "(" << model.joint_names[i] << ", " << model.joint_names[j] << ")";
+          if (!model.related(i, j)) {
+            EXPECT_EQ((*analytic[which])(i, j), 0.0);
+            EXPECT_LT(std::abs(J(i, j)), 1e-8 * scale) << "skipped block is not zero: " << model.joint_names[i]
+                                                       << ", " << model.joint_names[j];
+          }
+        }
+      const double wscale = std::max(1.0, Jw.cwiseAbs().maxCoeff());
+      for (int r = 0; r < 6; ++r)
+        for (int j = 0; j < model.nq; ++j)
+          ASSERT_NEAR((*analytic_w[which])(r, j), Jw(r, j), kFdRelTol * wscale)
+              << "dwrench_d" << names[which] << "(" << r << ", " << model.joint_names[j] << ")";
+    }
+    // ∂τ/∂q̈ is the joint-space mass matrix: symmetric positive definite.
+    EXPECT_LT((d.dtau_dqdd - d.dtau_dqdd.transpose()).cwiseAbs().maxCoeff(), 1e-12 * d.dtau_dqdd.norm());
+    EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(d.dtau_dqdd).info(), Eigen::Success);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, RneaDerivatives,
+                         ::testing::Values(Case{"../tests/data/chain3.urdf", ""}, Case{"../tests/data/chain3.urdf", "l3"},
+                                           Case{"tree.urdf", ""}, Case{"hrp2.urdf", "RLEG_LINK5"},
+                                           Case{"hrp2.urdf", ""}),
+                         [](const auto& info) {
+                           std::string n = info.param.urdf + "_" + (info.param.root.empty() ? "urdfroot" : info.param.root);
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace motopt
