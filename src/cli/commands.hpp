@@ -5,5 +5,6 @@
 namespace motopt::cli {
 
 void add_dynamics_command(CLI::App& app);
+void add_solve_command(CLI::App& app);
 
 }  // namespace motopt::cli

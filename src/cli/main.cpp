@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(motopt::kVersion) + " (" + motopt::kGitCommit + ")");
   app.require_subcommand(1);
   motopt::cli::add_dynamics_command(app);
+  motopt::cli::add_solve_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -204,4 +204,22 @@ Vector3 center_of_mass(const Model& model, const Data& d) {
   return mc / m;
 }
 
+void center_of_mass_jacobian(const Model& model, const Data& d, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J) {
+  const double m_total = model.total_mass();
+  // Subtree sums of m and m·c, accumulated leaves first (bodies are in topological order).
+  Eigen::VectorXd m_sub(model.nq);
+  Eigen::Matrix<double, 3, Eigen::Dynamic> mc_sub(3, model.nq);
+  for (int k = 0; k < model.nq; ++k) {
+    m_sub[k] = model.inertia[k].mass;
+    mc_sub.col(k) = model.inertia[k].mass * d.X_W_body[k].act(model.inertia[k].com);
+  }
+  for (int k = model.nq - 1; k >= 0; --k) {
+    J.col(k) = (m_sub[k] * d.S[k].tail<3>() + d.S[k].head<3>().cross(Vector3(mc_sub.col(k)))) / m_total;
+    if (const int p = model.parent[k]; p >= 0) {
+      m_sub[p] += m_sub[k];
+      mc_sub.col(p) += mc_sub.col(k);
+    }
+  }
+}
+
 }  // namespace motopt::dynamics

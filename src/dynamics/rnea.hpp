@@ -40,4 +40,8 @@ void link_jacobian(const Model& model, const Data& data, int link, Eigen::Ref<Ei
 /// Whole-robot centre of mass in W, after forward_kinematics.
 Vector3 center_of_mass(const Model& model, const Data& data);
 
+/// ∂(centre of mass)/∂q (3 × nq) after forward_kinematics:
+///   ∂c/∂q_j = (m_sub(j) v_j + ω_j × Σ_{k ∈ sub(j)} m_k c_k) / m_total, with S_j = (ω_j, v_j).
+void center_of_mass_jacobian(const Model& model, const Data& data, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J_out);
+
 }  // namespace motopt::dynamics

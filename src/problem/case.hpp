@@ -1,0 +1,107 @@
+#pragma once
+// One case = one fully specified motion-optimization problem, read from TOML (PROBLEM.md §3–7).
+// Every key is validated; errors name the file, the line and the dotted key.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "model/spatial.hpp"
+
+namespace motopt::problem {
+
+enum class Criterion { kEnergy, kTorqueSquared };
+
+struct PositionSpec {      // eq. (16): p_W_link(q(at·tf)) = position, on the chosen axes
+  std::string link;
+  double at = 0.0;         // s = t/tf ∈ [0, 1]
+  Vector3 position = Vector3::Zero();
+  std::string axes = "xyz";  // which world coordinates are imposed
+};
+struct HalfSpaceSpec {     // eq. (17): normal · p_W_link(q(t_k)) ≤ normal · point, every instant
+  std::string link;
+  Vector3 normal = Vector3::UnitZ();
+  Vector3 point = Vector3::Zero();
+};
+struct OrientationSpec {   // eq. (18): R_W_link(q(at·tf)) = R_target
+  std::string link;
+  double at = 0.0;
+  Matrix3 R_target = Matrix3::Identity();
+};
+
+struct Case {
+  std::string file;         // where it came from (for messages), may be "<inline>"
+
+  // [robot]
+  std::string urdf, actuators;   // resolved paths
+  std::string support_link;
+
+  // [contact] support sole, in the support link frame (eq. 15)
+  bool contact = true;
+  double mu = 0.7;
+  double z_surf = 0.0;           // height of the support frame above the sole, m
+  double sole_x_min = -0.1, sole_x_max = 0.1, sole_y_min = -0.05, sole_y_max = 0.05;
+  double fz_min = 0.0;           // no take-off: f_z ≥ fz_min (N)
+
+  // [friction] eq. (12)
+  double ud_scale = 1.0;
+  double uv_scale = 1.0;
+  std::optional<double> uv;      // overrides every joint's viscous coefficient (N·m·s/rad)
+  double cr = 100.0;
+
+  // [motion]
+  int npj = 9;
+  double tf = 1.5, tf_min = 0.5, tf_max = 4.0;
+  bool tf_free = true;
+  std::map<std::string, double> initial_deg;   // initial-guess posture, degrees
+
+  // [discretization]
+  int constraint_instants = 13;   // N + 1
+  int integration_points = 61;    // M + 1
+
+  // [constraints]
+  bool joint_limits = true;
+  std::map<std::string, double> lower_deg, upper_deg;  // tightened limits, degrees
+  bool actuator_limits = true;
+  bool velocity_limits = true;
+  std::vector<PositionSpec> positions;
+  std::vector<PositionSpec> com_positions;   // eq. (16) applied to the centre of mass (link empty)
+  std::vector<HalfSpaceSpec> half_spaces;
+  std::vector<OrientationSpec> orientations;
+  std::map<std::string, double> fixed_deg;     // eq. (19)
+
+  // [criterion]
+  Criterion criterion = Criterion::kEnergy;
+
+  // [solver]
+  int lbfgs_history = 70;
+  int max_iter = 1000;
+  double tol = 1e-6;
+  double constr_viol_tol = 1e-6;
+  double acceptable_tol = 1e-4;
+  double max_cpu_time = 600.0;
+  int threads = 1;                 // OpenMP threads for the per-instant dynamics
+  double dense_check_rate = 1000.0;  // Hz
+  std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
+
+  /// The case as a canonical TOML table with every default filled in (paths as given).
+  toml::table resolved;
+};
+
+/// Parses a case from a TOML table. `file` names it in errors; relative robot paths resolve
+/// against `base_dir`. Throws InputError.
+Case parse_case(const toml::table& doc, const std::string& file, const std::string& base_dir);
+
+/// Reads FILE, applies `key=value` overrides (TOML values; a bare word is a string) and parses.
+Case load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// Sets a dotted key (a.b.c, a.list[2].c) in a table to a TOML value given as text; throws
+/// InputError naming the override when the path does not exist or the value does not parse.
+void apply_override(toml::table& doc, const std::string& assignment, const std::string& origin);
+
+/// Sets a dotted key to a node (used by the study expansion). Creates missing tables.
+void set_path(toml::table& doc, const std::string& path, const toml::node& value, const std::string& origin);
+
+}  // namespace motopt::problem

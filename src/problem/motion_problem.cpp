@@ -1,0 +1,588 @@
+#include "problem/motion_problem.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "dynamics/rnea.hpp"
+#include "model/errors.hpp"
+
+namespace motopt::problem {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Ipopt treats |bound| ≥ 1e19 as no bound.
+constexpr double kIpoptInf = 1e19;
+// Two instants closer than this (in s = t/tf) are the same instant.
+constexpr double kSameInstant = 1e-12;
+
+double finite_or(double v, double inf) { return std::isfinite(v) ? v : inf; }
+
+class Stopwatch {
+ public:
+  explicit Stopwatch(double& acc) : acc_(acc), t0_(std::chrono::steady_clock::now()) {}
+  ~Stopwatch() { acc_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+
+ private:
+  double& acc_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+}  // namespace
+
+const char* family_name(Family f) {
+  switch (f) {
+    case Family::kJointLimits: return "joint_limits";
+    case Family::kActuator: return "actuator";
+    case Family::kVelocity: return "velocity";
+    case Family::kContact: return "contact";
+    case Family::kPosition: return "position";
+    case Family::kHalfSpace: return "half_space";
+    case Family::kOrientation: return "orientation";
+    default: return "?";
+  }
+}
+
+InstantState::InstantState(const Model& model)
+    : q(Eigen::VectorXd::Zero(model.nq)), qd(Eigen::VectorXd::Zero(model.nq)), qdd(Eigen::VectorXd::Zero(model.nq)),
+      data(model) {}
+
+MotionProblem::MotionProblem(const Case& c, const Model& model)
+    : c_(c), model_(model), spline_(c.npj),
+      friction_(dynamics::JointFriction::from_model(model, c.cr, c.ud_scale, c.uv_scale)) {
+  if (model.root_link != c.support_link)
+    throw InputError(c.file + ": the model must be rooted at the support link '" + c.support_link + "'");
+  const int nq = model.nq;
+  if (c.uv) friction_.uv.setConstant(nq, *c.uv * c.uv_scale);
+
+  auto joint = [&](const std::string& name, const std::string& key) {
+    try {
+      return model.joint_index(name);
+    } catch (const InputError& e) {
+      throw InputError(c.file + ": key '" + key + "': " + e.what());
+    }
+  };
+  auto link = [&](const std::string& name, const std::string& key) {
+    try {
+      return model.link_index(name);
+    } catch (const InputError& e) {
+      throw InputError(c.file + ": key '" + key + "': " + e.what());
+    }
+  };
+
+  q_lo_ = model.q_min;
+  q_hi_ = model.q_max;
+  for (const auto& [name, deg] : c.lower_deg) {
+    const int k = joint(name, "constraints.joint_limits.lower_deg." + name);
+    q_lo_[k] = std::max(q_lo_[k], deg * kDeg);
+  }
+  for (const auto& [name, deg] : c.upper_deg) {
+    const int k = joint(name, "constraints.joint_limits.upper_deg." + name);
+    q_hi_[k] = std::min(q_hi_[k], deg * kDeg);
+  }
+  if (c.joint_limits)
+    for (int k = 0; k < nq; ++k)
+      if (q_lo_[k] > q_hi_[k])
+        throw InputError(c.file + ": key 'constraints.joint_limits': joint '" + model.joint_names[k] +
+                         "' has an empty range after the overrides (lower " + std::to_string(q_lo_[k] / kDeg) +
+                         "° > upper " + std::to_string(q_hi_[k] / kDeg) + "°)");
+  for (const auto& [name, deg] : c.fixed_deg) joint(name, "constraints.fixed_joints.value_deg." + name);
+  for (const auto& [name, deg] : c.initial_deg) joint(name, "motion.initial_deg." + name);
+  for (size_t i = 0; i < c.positions.size(); ++i)
+    position_link_.push_back(link(c.positions[i].link, "constraints.position[" + std::to_string(i) + "].link"));
+  for (size_t i = 0; i < c.half_spaces.size(); ++i)
+    half_space_link_.push_back(link(c.half_spaces[i].link, "constraints.half_space[" + std::to_string(i) + "].link"));
+  for (size_t i = 0; i < c.orientations.size(); ++i)
+    orientation_link_.push_back(link(c.orientations[i].link, "constraints.orientation[" + std::to_string(i) + "].link"));
+
+  joule_coefficient_ = Eigen::VectorXd::Zero(nq);
+  if ((c.criterion == Criterion::kEnergy || c.actuator_limits) && !model.has_actuators)
+    throw InputError(c.file + ": the energy criterion and the actuator limits need actuator data (" +
+                     default_actuators_path(model.urdf_path) + " not found; set robot.actuators)");
+  if (model.has_actuators) {
+    for (int k = 0; k < nq; ++k) {
+      const Actuator& a = model.actuators[k];
+      joule_coefficient_[k] = a.winding_resistance / (a.kem() * a.kem());  // eq. (20)
+    }
+  }
+  weight_ = model.total_mass() * dynamics::kGravity;
+
+  n_ = nq * spline_.num_params() + (c.tf_free ? 1 : 0);
+  P_.resize(spline_.num_params(), nq);
+  cq_.resize(nq), cqd_.resize(nq), cqdd_.resize(nq);
+  J_link_.resize(6, nq);
+  J_com_.resize(3, nq);
+  dg_du_.resize(nq), dg_dq_.resize(nq), dg_dqd_.resize(nq), dg_dqdd_.resize(nq);
+  build_instants();
+  build_rows();
+}
+
+void MotionProblem::build_instants() {
+  // Constraint instants k/N, integration points m/M, and the instants of point constraints.
+  const int N = c_.constraint_instants - 1, M = c_.integration_points - 1;
+  std::vector<double> s;
+  for (int k = 0; k <= N; ++k) s.push_back(static_cast<double>(k) / N);
+  for (int m = 0; m <= M; ++m) s.push_back(static_cast<double>(m) / M);
+  for (const auto& p : c_.positions) s.push_back(p.at);
+  for (const auto& p : c_.com_positions) s.push_back(p.at);
+  for (const auto& o : c_.orientations) s.push_back(o.at);
+  std::sort(s.begin(), s.end());
+  std::vector<double> unique;
+  for (double v : s)
+    if (unique.empty() || v - unique.back() > kSameInstant) unique.push_back(v);
+  auto find = [&](double v) {
+    auto it = std::lower_bound(unique.begin(), unique.end(), v - kSameInstant);
+    return static_cast<int>(it - unique.begin());
+  };
+  instants_.clear();
+  for (double v : unique) {
+    InstantState st(model_);
+    st.s = v;
+    st.w = spline_.weights(v);
+    instants_.push_back(std::move(st));
+  }
+  quad_weight_.assign(instants_.size(), 0.0);
+  for (int m = 0; m <= M; ++m)
+    quad_weight_[find(static_cast<double>(m) / M)] += (m == 0 || m == M ? 0.5 : 1.0) / M;  // trapezoid
+  constraint_instant_.clear();
+  for (int k = 0; k <= N; ++k) constraint_instant_.push_back(find(static_cast<double>(k) / N));
+}
+
+void MotionProblem::add_path_rows(std::vector<Row>& rows, int instant) const {
+  const int nq = model_.nq;
+  const bool at_end = instants_[instant].s < kSameInstant || instants_[instant].s > 1.0 - kSameInstant;
+  std::vector<int> all(nq);
+  for (int k = 0; k < nq; ++k) all[k] = k;
+  auto related = [&](int j) {
+    std::vector<int> r;
+    for (int k = 0; k < nq; ++k)
+      if (model_.related(j, k)) r.push_back(k);
+    return r;
+  };
+  // eq. (13): at the ends q = q_init / q_final, which the variable bounds already hold.
+  if (c_.joint_limits && !at_end)
+    for (int j = 0; j < nq; ++j)
+      if (std::isfinite(q_lo_[j]) || std::isfinite(q_hi_[j]))
+        rows.push_back({Kind::kJointLimit, Family::kJointLimits, instant, j, 0, finite_or(q_lo_[j], -kIpoptInf),
+                        finite_or(q_hi_[j], kIpoptInf), true, false, {j}, 0});
+  if (c_.actuator_limits)
+    for (int j = 0; j < nq; ++j)
+      rows.push_back({Kind::kActuator, Family::kActuator, instant, j, 0, -1.0, 1.0, false, true, related(j), 0});
+  // q̇ = 0 at both ends of a point-to-point motion.
+  if (c_.velocity_limits && !at_end)
+    for (int j = 0; j < nq; ++j)
+      if (std::isfinite(model_.qd_max[j]))
+        rows.push_back({Kind::kVelocity, Family::kVelocity, instant, j, 0, -1.0, 1.0, false, true, {j}, 0});
+  if (c_.contact) {
+    rows.push_back({Kind::kFrictionCone, Family::kContact, instant, 0, 0, -kIpoptInf, 0.0, false, true, all, 0});
+    rows.push_back({Kind::kTakeOff, Family::kContact, instant, 0, 0, c_.fz_min / weight_, kIpoptInf, false, true, all, 0});
+    for (Kind k : {Kind::kCopXMax, Kind::kCopXMin, Kind::kCopYMax, Kind::kCopYMin})
+      rows.push_back({k, Family::kContact, instant, 0, 0, -kIpoptInf, 0.0, false, true, all, 0});
+  }
+  for (size_t h = 0; h < c_.half_spaces.size(); ++h) {
+    const int body = model_.links[half_space_link_[h]].body;
+    const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
+    rows.push_back({Kind::kHalfSpace, Family::kHalfSpace, instant, static_cast<int>(h), 0, -kIpoptInf,
+                    c_.half_spaces[h].normal.dot(c_.half_spaces[h].point), false, false, joints, 0});
+  }
+}
+
+void MotionProblem::build_rows() {
+  rows_.clear();
+  for (int inst : constraint_instant_) add_path_rows(rows_, inst);
+  auto instant_of = [&](double at) {
+    for (size_t i = 0; i < instants_.size(); ++i)
+      if (std::abs(instants_[i].s - at) <= kSameInstant) return static_cast<int>(i);
+    return -1;
+  };
+  for (size_t p = 0; p < c_.positions.size(); ++p) {
+    const int body = model_.links[position_link_[p]].body;
+    const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
+    for (int a = 0; a < 3; ++a) {
+      if (c_.positions[p].axes.find("xyz"[a]) == std::string::npos) continue;
+      const double target = c_.positions[p].position[a];
+      rows_.push_back({Kind::kPosition, Family::kPosition, instant_of(c_.positions[p].at), static_cast<int>(p), a,
+                       target, target, false, false, joints, 0});
+    }
+  }
+  std::vector<int> all(model_.nq);
+  for (int k = 0; k < model_.nq; ++k) all[k] = k;
+  for (size_t p = 0; p < c_.com_positions.size(); ++p)
+    for (int a = 0; a < 3; ++a) {
+      if (c_.com_positions[p].axes.find("xyz"[a]) == std::string::npos) continue;
+      const double target = c_.com_positions[p].position[a];
+      rows_.push_back({Kind::kCom, Family::kPosition, instant_of(c_.com_positions[p].at), static_cast<int>(p), a,
+                       target, target, false, false, all, 0});
+    }
+  for (size_t o = 0; o < c_.orientations.size(); ++o) {
+    const int body = model_.links[orientation_link_[o]].body;
+    const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
+    for (int a = 0; a < 3; ++a)
+      rows_.push_back({Kind::kOrientation, Family::kOrientation, instant_of(c_.orientations[o].at),
+                       static_cast<int>(o), a, 0.0, 0.0, false, false, joints, 0});
+  }
+  std::stable_sort(rows_.begin(), rows_.end(), [](const Row& a, const Row& b) { return a.family < b.family; });
+  nnz_ = 0;
+  for (Row& r : rows_) {
+    r.jac_begin = nnz_;
+    nnz_ += static_cast<int>(r.joints.size()) * instants_[r.instant].w.count + (r.tf_dependent && c_.tf_free ? 1 : 0);
+  }
+}
+
+void MotionProblem::variable_bounds(double* x_l, double* x_u) const {
+  const int np = spline_.num_params();
+  for (int j = 0; j < model_.nq; ++j) {
+    const std::string& name = model_.joint_names[j];
+    const double lo = c_.joint_limits ? finite_or(q_lo_[j], -kIpoptInf) : -kIpoptInf;
+    const double hi = c_.joint_limits ? finite_or(q_hi_[j], kIpoptInf) : kIpoptInf;
+    // Interior coefficients are not joint values; a generous box keeps them sane.
+    const double span = (std::isfinite(lo) && std::isfinite(hi) && lo > -kIpoptInf && hi < kIpoptInf) ? hi - lo : 0.0;
+    for (int l = 0; l < np; ++l) {
+      double& L = x_l[j * np + l];
+      double& U = x_u[j * np + l];
+      if (auto it = c_.fixed_deg.find(name); it != c_.fixed_deg.end()) {
+        L = U = it->second * kDeg;  // eq. (19): all coefficients equal ⇒ q_j(t) ≡ q_j0
+      } else if (l == 0 || l == np - 1 || span == 0.0) {
+        L = lo, U = hi;
+      } else {
+        L = lo - span, U = hi + span;
+      }
+    }
+  }
+  if (c_.tf_free) x_l[n_ - 1] = c_.tf_min, x_u[n_ - 1] = c_.tf_max;
+}
+
+void MotionProblem::constraint_bounds(double* g_l, double* g_u) const {
+  for (size_t i = 0; i < rows_.size(); ++i) g_l[i] = rows_[i].lo, g_u[i] = rows_[i].hi;
+}
+
+void MotionProblem::initial_point(double* x) const {
+  const int np = spline_.num_params();
+  for (int j = 0; j < model_.nq; ++j) {
+    double v = 0.0;
+    if (auto it = c_.initial_deg.find(model_.joint_names[j]); it != c_.initial_deg.end()) v = it->second * kDeg;
+    if (auto it = c_.fixed_deg.find(model_.joint_names[j]); it != c_.fixed_deg.end()) v = it->second * kDeg;
+    else if (c_.joint_limits) v = std::clamp(v, q_lo_[j], q_hi_[j]);
+    for (int l = 0; l < np; ++l) x[j * np + l] = v;
+  }
+  if (c_.tf_free) x[n_ - 1] = c_.tf;
+}
+
+void MotionProblem::jacobian_structure(int* rows, int* cols) const {
+  const int np = spline_.num_params();
+  for (size_t i = 0; i < rows_.size(); ++i) {
+    const Row& r = rows_[i];
+    const auto& w = instants_[r.instant].w;
+    int e = r.jac_begin;
+    for (int j : r.joints)
+      for (int l = 0; l < w.count; ++l) rows[e] = static_cast<int>(i), cols[e++] = j * np + w.index[l];
+    if (r.tf_dependent && c_.tf_free) rows[e] = static_cast<int>(i), cols[e++] = n_ - 1;
+  }
+}
+
+Eigen::MatrixXd MotionProblem::params(const double* x) const {
+  const int np = spline_.num_params();
+  Eigen::MatrixXd P(np, model_.nq);
+  for (int j = 0; j < model_.nq; ++j)
+    for (int l = 0; l < np; ++l) P(l, j) = x[j * np + l];
+  return P;
+}
+
+void MotionProblem::set_state(InstantState& st, const Eigen::MatrixXd& P, double tf) const {
+  st.q.setZero(), st.qd.setZero(), st.qdd.setZero();
+  for (int l = 0; l < st.w.count; ++l) {
+    const auto row = P.row(st.w.index[l]).transpose();
+    st.q += st.w.w[l] * row;
+    st.qd += st.w.dw[l] * row;
+    st.qdd += st.w.ddw[l] * row;
+  }
+  st.qd /= tf;
+  st.qdd /= tf * tf;
+}
+
+void MotionProblem::compute(InstantState& st, bool derivatives) const {
+  if (derivatives) dynamics::rnea_derivatives(model_, st.data, friction_, st.q, st.qd, st.qdd);
+  else dynamics::rnea(model_, st.data, friction_, st.q, st.qd, st.qdd);
+}
+
+void MotionProblem::ensure(const double* x, bool derivatives) {
+  const Eigen::Map<const Eigen::VectorXd> xv(x, n_);
+  if (x_cache_.size() != n_ || x_cache_ != xv) {
+    x_cache_ = xv;
+    values_valid_ = derivatives_valid_ = false;
+  }
+  if (derivatives ? derivatives_valid_ : values_valid_) return;
+  Stopwatch sw(eval_seconds_);
+  ++eval_count_;
+  P_ = params(x);
+  const double tf_now = tf(x);
+  const int count = static_cast<int>(instants_.size());
+#pragma omp parallel for num_threads(c_.threads) schedule(static) if (c_.threads > 1)
+  for (int i = 0; i < count; ++i) {
+    set_state(instants_[i], P_, tf_now);
+    compute(instants_[i], derivatives);
+  }
+  values_valid_ = true;
+  derivatives_valid_ = derivatives;
+}
+
+double MotionProblem::integrand(const InstantState& st, Criterion criterion) const {
+  const auto& u = st.data.tau;
+  if (criterion == Criterion::kEnergy)  // eq. (20)
+    return (joule_coefficient_.array() * u.array().square()).sum() + u.dot(st.qd);
+  return u.squaredNorm();
+}
+
+double MotionProblem::integral(const double* x, Criterion criterion) {
+  ensure(x, false);
+  Stopwatch sw(eval_seconds_);
+  double sum = 0.0;  // trapezoidal rule over the integration points
+  for (size_t i = 0; i < instants_.size(); ++i)
+    if (quad_weight_[i] != 0.0) sum += quad_weight_[i] * integrand(instants_[i], criterion);
+  return tf(x) * sum;
+}
+
+double MotionProblem::energy(const double* x) {
+  if (!model_.has_actuators) return std::numeric_limits<double>::quiet_NaN();
+  return integral(x, Criterion::kEnergy);
+}
+
+double MotionProblem::objective(const double* x) { return integral(x, c_.criterion); }
+
+void MotionProblem::objective_gradient(const double* x, double* grad) {
+  ensure(x, true);
+  Stopwatch sw(eval_seconds_);
+  const int np = spline_.num_params(), nq = model_.nq;
+  const double tf_now = tf(x);
+  std::fill(grad, grad + n_, 0.0);
+  double sum = 0.0, dsum_dtf = 0.0;
+  Eigen::VectorXd &dg_du = dg_du_, &dg_dq = dg_dq_, &dg_dqd = dg_dqd_, &dg_dqdd = dg_dqdd_;
+  for (size_t i = 0; i < instants_.size(); ++i) {
+    const double wq = quad_weight_[i];
+    if (wq == 0.0) continue;
+    const InstantState& st = instants_[i];
+    const auto& u = st.data.tau;
+    sum += wq * integrand(st, c_.criterion);
+    if (c_.criterion == Criterion::kEnergy) {
+      dg_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
+      dg_dqd = u;  // the u·q̇ term's direct q̇ dependence
+    } else {
+      dg_du = 2.0 * u;
+      dg_dqd.setZero();
+    }
+    dg_dq.noalias() = st.data.dtau_dq.transpose() * dg_du;
+    dg_dqd.noalias() += st.data.dtau_dqd.transpose() * dg_du;
+    dg_dqdd.noalias() = st.data.dtau_dqdd.transpose() * dg_du;
+    for (int j = 0; j < nq; ++j)
+      for (int l = 0; l < st.w.count; ++l)
+        grad[j * np + st.w.index[l]] +=
+            tf_now * wq * (dg_dq[j] * st.w.w[l] + dg_dqd[j] * st.w.dw[l] / tf_now + dg_dqdd[j] * st.w.ddw[l] / (tf_now * tf_now));
+    dsum_dtf += wq * (-dg_dqd.dot(st.qd) - 2.0 * dg_dqdd.dot(st.qdd)) / tf_now;
+  }
+  if (c_.tf_free) grad[n_ - 1] = sum + tf_now * dsum_dtf;  // C = tf · Σ w g
+}
+
+Vector6 MotionProblem::contact_coefficients(Kind k) const {
+  // Rows linear in the base wrench W = (n, f) at the support frame origin, z_surf above the sole
+  // (eq. 15, CoP derived from the wrench; PROBLEM.md §5), divided by the robot's weight.
+  const double z = c_.z_surf;
+  Vector6 a = Vector6::Zero();
+  switch (k) {
+    case Kind::kTakeOff: a[5] = 1; break;
+    case Kind::kCopXMax: a[1] = -1, a[3] = -z, a[5] = -c_.sole_x_max; break;  // −(n_y + z f_x) − x_max f_z ≤ 0
+    case Kind::kCopXMin: a[1] = 1, a[3] = z, a[5] = c_.sole_x_min; break;     // (n_y + z f_x) + x_min f_z ≤ 0
+    case Kind::kCopYMax: a[0] = 1, a[4] = -z, a[5] = -c_.sole_y_max; break;   // (n_x − z f_y) − y_max f_z ≤ 0
+    case Kind::kCopYMin: a[0] = -1, a[4] = z, a[5] = c_.sole_y_min; break;    // −(n_x − z f_y) + y_min f_z ≤ 0
+    default: break;
+  }
+  return a / weight_;
+}
+
+double MotionProblem::row_value(const Row& r, const InstantState& st) const {
+  const auto& d = st.data;
+  switch (r.kind) {
+    case Kind::kJointLimit: return st.q[r.index];
+    case Kind::kActuator: {
+      const Actuator& a = model_.actuators[r.index];
+      return d.tau[r.index] / a.stall_torque + st.qd[r.index] / a.no_load_speed;  // eq. (14)
+    }
+    case Kind::kVelocity: return st.qd[r.index] / model_.qd_max[r.index];
+    case Kind::kFrictionCone: {
+      const Vector3 f = d.base_wrench.tail<3>() / weight_;
+      return f.x() * f.x() + f.y() * f.y() - c_.mu * c_.mu * f.z() * f.z();
+    }
+    case Kind::kTakeOff:
+    case Kind::kCopXMax:
+    case Kind::kCopXMin:
+    case Kind::kCopYMax:
+    case Kind::kCopYMin: return contact_coefficients(r.kind).dot(d.base_wrench);
+    case Kind::kPosition: return dynamics::link_pose(model_, d, position_link_[r.index]).p[r.component];
+    case Kind::kCom: return dynamics::center_of_mass(model_, d)[r.component];
+    case Kind::kHalfSpace:
+      return c_.half_spaces[r.index].normal.dot(dynamics::link_pose(model_, d, half_space_link_[r.index]).p);
+    case Kind::kOrientation: {
+      // e = ½ vee(Aᵀ... ): A = R_targetᵀ R, e = ½ (A − Aᵀ)^∨ = sin θ · axis, zero at the target.
+      const Matrix3 A = c_.orientations[r.index].R_target.transpose() *
+                        dynamics::link_pose(model_, d, orientation_link_[r.index]).R;
+      const int i = (r.component + 2) % 3, j = (r.component + 1) % 3;  // (2,1), (0,2), (1,0)
+      return 0.5 * (A(i, j) - A(j, i));
+    }
+  }
+  return 0.0;
+}
+
+void MotionProblem::row_gradient(const Row& r, const InstantState& st, double* cq, double* cqd, double* cqdd) const {
+  const auto& d = st.data;
+  const int n = static_cast<int>(r.joints.size());
+  std::fill(cq, cq + n, 0.0), std::fill(cqd, cqd + n, 0.0), std::fill(cqdd, cqdd + n, 0.0);
+  switch (r.kind) {
+    case Kind::kJointLimit: cq[0] = 1.0; return;
+    case Kind::kActuator: {
+      const Actuator& a = model_.actuators[r.index];
+      for (int e = 0; e < n; ++e) {
+        const int j = r.joints[e];
+        cq[e] = d.dtau_dq(r.index, j) / a.stall_torque;
+        cqd[e] = d.dtau_dqd(r.index, j) / a.stall_torque + (j == r.index ? 1.0 / a.no_load_speed : 0.0);
+        cqdd[e] = d.dtau_dqdd(r.index, j) / a.stall_torque;
+      }
+      return;
+    }
+    case Kind::kVelocity: cqd[0] = 1.0 / model_.qd_max[r.index]; return;
+    case Kind::kFrictionCone:
+    case Kind::kTakeOff:
+    case Kind::kCopXMax:
+    case Kind::kCopXMin:
+    case Kind::kCopYMax:
+    case Kind::kCopYMin: {
+      Vector6 a;
+      if (r.kind == Kind::kFrictionCone) {
+        const Vector3 f = d.base_wrench.tail<3>() / weight_;
+        a << 0, 0, 0, 2 * f.x(), 2 * f.y(), -2 * c_.mu * c_.mu * f.z();
+        a /= weight_;
+      } else {
+        a = contact_coefficients(r.kind);
+      }
+      for (int e = 0; e < n; ++e) {
+        const int j = r.joints[e];
+        cq[e] = a.dot(d.dwrench_dq.col(j));
+        cqd[e] = a.dot(d.dwrench_dqd.col(j));
+        cqdd[e] = a.dot(d.dwrench_dqdd.col(j));
+      }
+      return;
+    }
+    case Kind::kPosition:
+    case Kind::kHalfSpace: {
+      const int link = r.kind == Kind::kPosition ? position_link_[r.index] : half_space_link_[r.index];
+      dynamics::link_jacobian(model_, d, link, J_link_);
+      for (int e = 0; e < n; ++e) {
+        const Vector3 v = J_link_.col(r.joints[e]).tail<3>();
+        cq[e] = r.kind == Kind::kPosition ? v[r.component] : c_.half_spaces[r.index].normal.dot(v);
+      }
+      return;
+    }
+    case Kind::kCom: {
+      dynamics::center_of_mass_jacobian(model_, d, J_com_);
+      for (int e = 0; e < n; ++e) cq[e] = J_com_(r.component, r.joints[e]);
+      return;
+    }
+    case Kind::kOrientation: {
+      const Matrix3 R = dynamics::link_pose(model_, d, orientation_link_[r.index]).R;
+      const Matrix3& R0 = c_.orientations[r.index].R_target;
+      const int i = (r.component + 2) % 3, j = (r.component + 1) % 3;
+      for (int e = 0; e < n; ++e) {
+        const Matrix3 dA = R0.transpose() * skew(d.S[r.joints[e]].head<3>()) * R;  // ∂R/∂q = [ω]× R
+        cq[e] = 0.5 * (dA(i, j) - dA(j, i));
+      }
+      return;
+    }
+  }
+}
+
+void MotionProblem::constraints(const double* x, double* g) {
+  ensure(x, false);
+  Stopwatch sw(eval_seconds_);
+  for (size_t i = 0; i < rows_.size(); ++i) g[i] = row_value(rows_[i], instants_[rows_[i].instant]);
+}
+
+void MotionProblem::jacobian(const double* x, double* values) {
+  ensure(x, true);
+  Stopwatch sw(eval_seconds_);
+  const double tf_now = tf(x);
+  for (const Row& r : rows_) {
+    const InstantState& st = instants_[r.instant];
+    row_gradient(r, st, cq_.data(), cqd_.data(), cqdd_.data());
+    int e = r.jac_begin;
+    const int n = static_cast<int>(r.joints.size());
+    for (int k = 0; k < n; ++k)
+      for (int l = 0; l < st.w.count; ++l)
+        values[e++] = cq_[k] * st.w.w[l] + cqd_[k] * st.w.dw[l] / tf_now + cqdd_[k] * st.w.ddw[l] / (tf_now * tf_now);
+    if (r.tf_dependent && c_.tf_free) {
+      double d = 0.0;  // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf
+      for (int k = 0; k < n; ++k) d -= (cqd_[k] * st.qd[r.joints[k]] + 2.0 * cqdd_[k] * st.qdd[r.joints[k]]) / tf_now;
+      values[e++] = d;
+    }
+  }
+}
+
+MotionProblem::Violations MotionProblem::violations(const double* x, double rate) {
+  Violations v;
+  auto violation = [](double value, double lo, double hi) { return std::max({0.0, value - hi, lo - value}); };
+  std::vector<double> g(rows_.size());
+  constraints(x, g.data());
+  for (size_t i = 0; i < rows_.size(); ++i) {
+    const int f = static_cast<int>(rows_[i].family);
+    v.present[f] = true;
+    v.at_instants[f] = std::max(v.at_instants[f], violation(g[i], rows_[i].lo, rows_[i].hi));
+    v.dense[f] = std::max(v.dense[f], v.at_instants[f]);  // point families: the instant value
+  }
+  // Path families on a dense grid: the same rows at a scratch instant.
+  const double tf_now = tf(x);
+  const Eigen::MatrixXd P = params(x);
+  const int samples = std::max(2, static_cast<int>(std::ceil(tf_now * rate)) + 1);
+  std::vector<InstantState> scratch(1, InstantState(model_));
+  InstantState& st = scratch[0];
+  std::vector<Row> rows;
+  // Row templates built on instant 1 (an interior instant: every path row is present there).
+  // Endpoint rows that interior instants skip (joint limits and velocity at s = 0, 1) hold by the
+  // variable bounds and the point-to-point rest conditions.
+  add_path_rows(rows, std::min<int>(1, static_cast<int>(instants_.size()) - 1));
+  for (int i = 0; i < samples; ++i) {
+    st.s = static_cast<double>(i) / (samples - 1);
+    st.w = spline_.weights(st.s);
+    set_state(st, P, tf_now);
+    compute(st, false);
+    for (const Row& r : rows) {
+      const int f = static_cast<int>(r.family);
+      v.present[f] = true;
+      v.dense[f] = std::max(v.dense[f], violation(row_value(r, st), r.lo, r.hi));
+    }
+  }
+  return v;
+}
+
+std::vector<TrajectorySample> MotionProblem::sample(const double* x, double rate) const {
+  const double tf_now = tf(x);
+  const Eigen::MatrixXd P = params(x);
+  const int samples = std::max(2, static_cast<int>(std::ceil(tf_now * rate)) + 1);
+  InstantState st(model_);
+  std::vector<TrajectorySample> out;
+  out.reserve(samples);
+  for (int i = 0; i < samples; ++i) {
+    st.s = static_cast<double>(i) / (samples - 1);
+    st.w = spline_.weights(st.s);
+    set_state(st, P, tf_now);
+    compute(st, false);
+    const Vector6& W = st.data.base_wrench;
+    const double fz = W[5];
+    TrajectorySample s{st.s * tf_now, st.q, st.qd, st.qdd, st.data.tau, W, 0.0, 0.0};
+    s.cop_x = fz != 0.0 ? -(W[1] + c_.z_surf * W[3]) / fz : std::numeric_limits<double>::quiet_NaN();
+    s.cop_y = fz != 0.0 ? (W[0] - c_.z_surf * W[4]) / fz : std::numeric_limits<double>::quiet_NaN();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace motopt::problem

@@ -1,0 +1,159 @@
+#pragma once
+// The discretized optimal-motion problem of PROBLEM.md §3–6 as a sparse NLP:
+//   min C(x)  s.t.  g_l ≤ g(x) ≤ g_u,  x_l ≤ x ≤ x_u
+// with x = (p_joint0, …, p_joint{n-1}, tf): npj − 4 spline parameters per joint (model order), then
+// tf when it is free. Every row is a function of the state at one instant; its Jacobian touches only
+// the live spline parameters at that instant (≤ 4 per joint) of the joints the row depends on
+// (tree structure), and tf. The Ipopt adapter asks this class for everything; it holds no I/O.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dynamics/data.hpp"
+#include "model/model.hpp"
+#include "problem/case.hpp"
+#include "trajectory/bspline.hpp"
+
+namespace motopt::problem {
+
+/// Constraint families, in the order rows are laid out. Units of a family's rows (and of its
+/// reported violations) in brackets.
+enum class Family {
+  kJointLimits,   // eq. (13) [rad]
+  kActuator,      // eq. (14): u/u_stall + q̇/ω0 ∈ [−1, 1] [fraction of the envelope]
+  kVelocity,      // |q̇| ≤ q̇_max from the URDF [fraction of q̇_max]
+  kContact,       // eq. (15) friction cone, no take-off, CoP in the sole [wrench / robot weight]
+  kPosition,      // eq. (16), on links and on the centre of mass [m]
+  kHalfSpace,     // eq. (17) [m]
+  kOrientation,   // eq. (18) [sin of the angle error]
+  kCount
+};
+const char* family_name(Family f);
+
+/// The state and dynamics of the motion at one instant.
+struct InstantState {
+  explicit InstantState(const Model& model);
+  double s = 0.0;                       // t / tf
+  trajectory::SplineWeights w;
+  Eigen::VectorXd q, qd, qdd;
+  dynamics::Data data;
+};
+
+/// Samples of a solved motion, one row per instant.
+struct TrajectorySample {
+  double t;
+  Eigen::VectorXd q, qd, qdd, u;
+  Vector6 base_wrench;   // (moment at the support frame origin, force)
+  double cop_x, cop_y;   // in the support frame, on the sole plane
+};
+
+class MotionProblem {
+ public:
+  /// `model` must be rooted at case.support_link. Throws InputError on an unknown joint or link
+  /// in the case, or on an energy criterion without actuator data.
+  MotionProblem(const Case& c, const Model& model);
+
+  int num_variables() const { return n_; }
+  int num_constraints() const { return static_cast<int>(rows_.size()); }
+  int num_jacobian_nonzeros() const { return nnz_; }
+  int num_params_per_joint() const { return spline_.num_params(); }
+  bool tf_free() const { return c_.tf_free; }
+
+  void variable_bounds(double* x_l, double* x_u) const;
+  void constraint_bounds(double* g_l, double* g_u) const;
+  void initial_point(double* x) const;
+  /// Row and column of each Jacobian nonzero (C indexing), in the order jacobian() fills values.
+  void jacobian_structure(int* rows, int* cols) const;
+  bool row_is_linear(int row) const { return rows_[row].linear; }
+  Family row_family(int row) const { return rows_[row].family; }
+
+  double objective(const double* x);
+  /// The energy of eq. (20) whatever the criterion (NaN without actuator data).
+  double energy(const double* x);
+  void objective_gradient(const double* x, double* grad);
+  void constraints(const double* x, double* g);
+  void jacobian(const double* x, double* values);
+
+  /// Duration and parameter matrix (params × nq) of a variable vector.
+  double tf(const double* x) const { return c_.tf_free ? x[n_ - 1] : c_.tf; }
+  Eigen::MatrixXd params(const double* x) const;
+
+  /// Worst violation per family (bounds violated by how much, in the family's units), at the
+  /// constraint instants and on a dense grid of `rate` Hz over [0, tf] (path families only; the
+  /// point families report their instant value in both).
+  struct Violations {
+    double at_instants[static_cast<int>(Family::kCount)] = {};
+    double dense[static_cast<int>(Family::kCount)] = {};
+    bool present[static_cast<int>(Family::kCount)] = {};
+  };
+  Violations violations(const double* x, double rate);
+
+  /// The motion sampled at `rate` Hz (both ends included).
+  std::vector<TrajectorySample> sample(const double* x, double rate) const;
+
+  /// Seconds spent in evaluations (objective, constraints and their derivatives) since construction.
+  double evaluation_seconds() const { return eval_seconds_; }
+  int evaluation_count() const { return eval_count_; }
+
+  const Model& model() const { return model_; }
+  const Case& problem_case() const { return c_; }
+  const std::vector<InstantState>& instants() const { return instants_; }
+
+ private:
+  enum class Kind { kJointLimit, kActuator, kVelocity, kFrictionCone, kTakeOff, kCopXMax, kCopXMin, kCopYMax,
+                    kCopYMin, kPosition, kCom, kHalfSpace, kOrientation };
+  struct Row {
+    Kind kind;
+    Family family;
+    int instant;          // index into instants_
+    int index;            // joint, or spec index
+    int component;        // axis for position/orientation
+    double lo, hi;
+    bool linear;
+    bool tf_dependent;    // through q̇, q̈
+    std::vector<int> joints;
+    int jac_begin;
+  };
+
+  void build_instants();
+  void build_rows();
+  void add_path_rows(std::vector<Row>& rows, int instant) const;
+  void ensure(const double* x, bool derivatives);
+  void set_state(InstantState& st, const Eigen::MatrixXd& P, double tf) const;
+  void compute(InstantState& st, bool derivatives) const;
+  double row_value(const Row& r, const InstantState& st) const;
+  /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints.
+  void row_gradient(const Row& r, const InstantState& st, double* cq, double* cqd, double* cqdd) const;
+  double integrand(const InstantState& st, Criterion criterion) const;
+  double integral(const double* x, Criterion criterion);
+  Vector6 contact_coefficients(Kind k) const;
+
+  const Case& c_;
+  const Model& model_;
+  trajectory::PointToPointSpline spline_;
+  dynamics::JointFriction friction_;
+  Eigen::VectorXd q_lo_, q_hi_;          // joint limits with the case's overrides (rad)
+  Eigen::VectorXd joule_coefficient_;    // R_j / Kem_j² (energy criterion)
+  std::vector<int> position_link_, half_space_link_, orientation_link_;
+  double weight_ = 1.0;                  // m g, N: scale of the contact rows
+  int n_ = 0, nnz_ = 0;
+
+  std::vector<InstantState> instants_;
+  std::vector<double> quad_weight_;      // trapezoid weight per instant, × tf gives dt share
+  std::vector<int> constraint_instant_;  // indices into instants_ of the N+1 constraint instants
+  std::vector<Row> rows_;
+
+  // Evaluation cache.
+  Eigen::VectorXd x_cache_;
+  bool values_valid_ = false, derivatives_valid_ = false;
+  Eigen::MatrixXd P_;
+  Eigen::VectorXd cq_, cqd_, cqdd_;
+  mutable Eigen::Matrix<double, 6, Eigen::Dynamic> J_link_;  // scratch of row_gradient
+  mutable Eigen::Matrix<double, 3, Eigen::Dynamic> J_com_;
+  Eigen::VectorXd dg_du_, dg_dq_, dg_dqd_, dg_dqdd_;         // scratch of objective_gradient
+  double eval_seconds_ = 0.0;
+  int eval_count_ = 0;
+};
+
+}  // namespace motopt::problem

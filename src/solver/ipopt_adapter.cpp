@@ -1,0 +1,114 @@
+#include "solver/ipopt_adapter.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <IpIpoptCalculatedQuantities.hpp>
+
+namespace motopt::solver {
+namespace {
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+bool all_finite(const double* v, int n) {
+  return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
+}
+}  // namespace
+
+IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result)
+    : problem_(problem), options_(options), result_(result), t0_(now()) {}
+
+double IpoptAdapter::seconds_since_start() const { return now() - t0_; }
+
+bool IpoptAdapter::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
+                                IndexStyleEnum& index_style) {
+  n = problem_.num_variables();
+  m = problem_.num_constraints();
+  nnz_jac_g = problem_.num_jacobian_nonzeros();
+  nnz_h_lag = 0;  // limited-memory BFGS
+  index_style = C_STYLE;
+  return true;
+}
+
+bool IpoptAdapter::get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index,
+                                   Ipopt::Number* g_l, Ipopt::Number* g_u) {
+  problem_.variable_bounds(x_l, x_u);
+  problem_.constraint_bounds(g_l, g_u);
+  return true;
+}
+
+bool IpoptAdapter::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z, Ipopt::Number* z_L,
+                                      Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda, Ipopt::Number* lambda) {
+  const auto& ws = options_.warm_start;
+  if (init_x) {
+    if (ws && static_cast<int>(ws->x.size()) == n) std::copy(ws->x.begin(), ws->x.end(), x);
+    else problem_.initial_point(x);
+  }
+  if (init_z) {
+    if (!ws || static_cast<int>(ws->z_L.size()) != n || static_cast<int>(ws->z_U.size()) != n) return false;
+    std::copy(ws->z_L.begin(), ws->z_L.end(), z_L);
+    std::copy(ws->z_U.begin(), ws->z_U.end(), z_U);
+  }
+  if (init_lambda) {
+    if (!ws || static_cast<int>(ws->lambda.size()) != m) return false;
+    std::copy(ws->lambda.begin(), ws->lambda.end(), lambda);
+  }
+  return true;
+}
+
+bool IpoptAdapter::get_constraints_linearity(Ipopt::Index m, LinearityType* const_types) {
+  for (Ipopt::Index i = 0; i < m; ++i) const_types[i] = problem_.row_is_linear(i) ? LINEAR : NON_LINEAR;
+  return true;
+}
+
+bool IpoptAdapter::eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj_value) {
+  obj_value = problem_.objective(x);
+  return std::isfinite(obj_value);
+}
+
+bool IpoptAdapter::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* grad_f) {
+  problem_.objective_gradient(x, grad_f);
+  return all_finite(grad_f, n);
+}
+
+bool IpoptAdapter::eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m, Ipopt::Number* g) {
+  problem_.constraints(x, g);
+  return all_finite(g, m);
+}
+
+bool IpoptAdapter::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index nele_jac,
+                              Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
+  if (!values) {
+    problem_.jacobian_structure(iRow, jCol);
+    return true;
+  }
+  problem_.jacobian(x, values);
+  return all_finite(values, nele_jac);
+}
+
+bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
+                                         Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number,
+                                         Ipopt::Number, Ipopt::Number, Ipopt::Number alpha_pr, Ipopt::Index,
+                                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
+  IterationLog it{iter, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
+                  seconds_since_start()};
+  result_.log.push_back(it);
+  if (options_.on_iteration) options_.on_iteration(it);
+  return true;
+}
+
+void IpoptAdapter::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,
+                                     const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
+                                     const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number obj_value,
+                                     const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities* ip_cq) {
+  result_.x.assign(x, x + n);
+  result_.z_L.assign(z_L, z_L + n);
+  result_.z_U.assign(z_U, z_U + n);
+  result_.lambda.assign(lambda, lambda + m);
+  result_.objective = obj_value;
+  if (ip_cq) {
+    result_.primal_infeasibility = ip_cq->unscaled_curr_nlp_constraint_violation(Ipopt::NORM_MAX);
+    result_.dual_infeasibility = ip_cq->unscaled_curr_dual_infeasibility(Ipopt::NORM_MAX);
+  }
+}
+
+}  // namespace motopt::solver

@@ -1,0 +1,54 @@
+#pragma once
+// One case → one Ipopt solve (limited-memory BFGS, exact sparse Jacobian) → a result.
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/model.hpp"
+#include "problem/case.hpp"
+#include "problem/motion_problem.hpp"
+
+namespace motopt::solver {
+
+struct IterationLog {
+  int iter = 0;
+  bool restoration = false;
+  double objective = 0, inf_pr = 0, inf_du = 0, mu = 0, alpha_pr = 0;
+  double wall = 0;  // s since the solve started
+};
+
+/// A previous solution to start from (warm start), with its bound and constraint multipliers.
+struct WarmStart {
+  std::vector<double> x, z_L, z_U, lambda;
+};
+
+struct SolveOptions {
+  std::function<void(const IterationLog&)> on_iteration;  // progress, called from the solve
+  std::optional<WarmStart> warm_start;
+};
+
+struct SolveResult {
+  std::string status;        // Ipopt's ApplicationReturnStatus name, e.g. "Solve_Succeeded"
+  int status_code = 0;
+  bool optimal = false;      // Ipopt's "Optimal Solution Found"
+  int iterations = 0;
+  double objective = 0;      // the criterion at the solution (J for the energy)
+  double energy = 0;         // eq. (20) at the solution (NaN without actuator data)
+  double tf = 0;
+  double primal_infeasibility = 0, dual_infeasibility = 0;  // unscaled, max norm
+  int n = 0, m = 0, nnz_jacobian = 0;
+  std::vector<double> x, z_L, z_U, lambda;
+  problem::MotionProblem::Violations violations;
+  double time_total = 0, time_ipopt = 0, time_evaluations = 0;  // wall-clock s
+  int evaluations = 0;
+  std::vector<IterationLog> log;
+};
+
+/// Loads the case's robot rooted at its support link.
+Model load_case_model(const problem::Case& c);
+
+/// Solves one case. Throws InputError on an invalid Ipopt option or case.
+SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions& options = {});
+
+}  // namespace motopt::solver
