@@ -27,9 +27,12 @@ constexpr double kInertiaTolerance = 1e-9;
 class CaptureHandler : public console_bridge::OutputHandler {
  public:
   void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR && first_error.empty()) first_error = text;
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_ERROR) return;
+    std::string line = text;
+    while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+    errors += (errors.empty() ? "" : "; ") + line;  // all of them: the last ones name the element
   }
-  std::string first_error;
+  std::string errors;
 };
 
 Pose to_pose(const urdf::Pose& u) {
@@ -169,7 +172,7 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
   }
   console_bridge::restorePreviousOutputHandler();
   if (!urdf_model)
-    throw InputError(file + ": invalid URDF" + (handler.first_error.empty() ? "" : ": " + handler.first_error));
+    throw InputError(file + ": invalid URDF" + (handler.errors.empty() ? "" : ": " + handler.errors));
 
   const urdf::LinkConstSharedPtr urdf_root = urdf_model->getRoot();
   if (!urdf_root) throw InputError(file + ": URDF has no root link");

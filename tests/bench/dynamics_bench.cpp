@@ -1,0 +1,88 @@
+// Cost of the dynamics on HRP-2 rooted at the right foot (the kick's support), at one random state:
+// RNEA, its analytic derivatives, and the central finite differences they replace.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "../test_util.hpp"
+#include "dynamics/rnea.hpp"
+
+namespace motopt {
+namespace {
+
+// Central-difference step of tests/rnea_derivatives_test.cpp.
+constexpr double kStep = 1e-6;
+
+struct Hrp2AtRandomState {
+  Hrp2AtRandomState()
+      : model(load_model(test::robot_path("hrp2.urdf"), std::string("RLEG_LINK5"))),
+        data(model),
+        friction(dynamics::JointFriction::from_model(model, 100.0)) {
+    std::mt19937 rng(2024);
+    state = test::random_state(model, rng);
+  }
+  Model model;
+  dynamics::Data data;
+  dynamics::JointFriction friction;
+  test::RandomState state;
+};
+
+void BM_Rnea(benchmark::State& bench) {
+  Hrp2AtRandomState h;
+  for (auto _ : bench) {
+    dynamics::rnea(h.model, h.data, h.friction, h.state.q, h.state.qd, h.state.qdd);
+    benchmark::DoNotOptimize(h.data.tau.data());
+    benchmark::DoNotOptimize(h.data.base_wrench.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_Rnea);
+
+void BM_RneaDerivatives(benchmark::State& bench) {
+  Hrp2AtRandomState h;
+  for (auto _ : bench) {
+    dynamics::rnea_derivatives(h.model, h.data, h.friction, h.state.q, h.state.qd, h.state.qdd);
+    benchmark::DoNotOptimize(h.data.dtau_dq.data());
+    benchmark::DoNotOptimize(h.data.dtau_dqd.data());
+    benchmark::DoNotOptimize(h.data.dtau_dqdd.data());
+    benchmark::DoNotOptimize(h.data.dwrench_dq.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_RneaDerivatives);
+
+/// The same Jacobians (of u and of the base wrench, w.r.t. q, qd, qdd) by central differences:
+/// 2 · 3 · nq = 180 RNEA calls.
+void BM_FiniteDifferenceDerivatives(benchmark::State& bench) {
+  Hrp2AtRandomState h;
+  const int n = h.model.nq;
+  Eigen::MatrixXd J_tau(n, 3 * n);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J_wrench(6, 3 * n);
+  test::RandomState x = h.state;
+  for (auto _ : bench) {
+    for (int which = 0; which < 3; ++which) {
+      Eigen::VectorXd& v = which == 0 ? x.q : which == 1 ? x.qd : x.qdd;
+      for (int j = 0; j < n; ++j) {
+        const double v0 = v[j];
+        v[j] = v0 + kStep;
+        dynamics::rnea(h.model, h.data, h.friction, x.q, x.qd, x.qdd);
+        J_tau.col(which * n + j) = h.data.tau;
+        J_wrench.col(which * n + j) = h.data.base_wrench;
+        v[j] = v0 - kStep;
+        dynamics::rnea(h.model, h.data, h.friction, x.q, x.qd, x.qdd);
+        J_tau.col(which * n + j) = (J_tau.col(which * n + j) - h.data.tau) / (2 * kStep);
+        J_wrench.col(which * n + j) = (J_wrench.col(which * n + j) - h.data.base_wrench) / (2 * kStep);
+        v[j] = v0;
+      }
+    }
+    benchmark::DoNotOptimize(J_tau.data());
+    benchmark::DoNotOptimize(J_wrench.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_FiniteDifferenceDerivatives);
+
+}  // namespace
+}  // namespace motopt
+
+BENCHMARK_MAIN();

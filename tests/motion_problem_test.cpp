@@ -1,0 +1,111 @@
+// The NLP's analytic gradients and Jacobian against central finite differences, per family and for
+// the criterion, including the tf column; the declared sparsity covers every nonzero.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "problem/motion_problem.hpp"
+#include "solver/solve.hpp"
+#include "test_util.hpp"
+
+namespace motopt::problem {
+namespace {
+
+// Central differences, h = 1e-6 on O(1) variables: truncation h²·f''' ≈ 1e-10 relative, but
+// atan(cr q̇) with cr = 50 has |f'''| up to ~1e5 near q̇ = 0, hence a 1e-5 relative bound.
+constexpr double kStep = 1e-6;
+constexpr double kRelTol = 1e-5;
+
+std::string study_path(const std::string& f) { return std::string(MOTOPT_SOURCE_DIR) + "/studies/" + f; }
+
+struct Fixture {
+  Case c;
+  Model model;
+  explicit Fixture(const std::vector<std::string>& overrides = {})
+      : c(load_case(study_path("kick.toml"), overrides)), model(solver::load_case_model(c)) {}
+};
+
+/// A random point near the initial guess (every joint moving, tf inside its bounds).
+std::vector<double> random_point(MotionProblem& p, std::mt19937& rng) {
+  std::vector<double> x(p.num_variables()), lo(x.size()), hi(x.size());
+  p.initial_point(x.data());
+  p.variable_bounds(lo.data(), hi.data());
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  for (size_t i = 0; i < x.size(); ++i) x[i] = std::clamp(x[i] + u(rng), lo[i], hi[i]);
+  if (p.tf_free()) x.back() = 0.5 * (lo.back() + hi.back());
+  return x;
+}
+
+void check_derivatives(MotionProblem& p, const std::vector<double>& x0) {
+  const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_jacobian_nonzeros();
+  std::vector<double> x = x0, grad(n), jac(nnz), gp(m), gm(m);
+  std::vector<int> rows(nnz), cols(nnz);
+  p.jacobian_structure(rows.data(), cols.data());
+  p.objective_gradient(x.data(), grad.data());
+  p.jacobian(x.data(), jac.data());
+  Eigen::MatrixXd J_analytic = Eigen::MatrixXd::Zero(m, n);
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> declared = Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false);
+  for (int e = 0; e < nnz; ++e) {
+    ASSERT_FALSE(declared(rows[e], cols[e])) << "duplicate entry " << rows[e] << "," << cols[e];
+    declared(rows[e], cols[e]) = true;
+    J_analytic(rows[e], cols[e]) = jac[e];
+  }
+  Eigen::MatrixXd J_fd(m, n);
+  Eigen::VectorXd grad_fd(n);
+  for (int i = 0; i < n; ++i) {
+    const double h = kStep * std::max(1.0, std::abs(x0[i]));
+    x = x0;
+    x[i] = x0[i] + h;
+    const double fp = p.objective(x.data());
+    p.constraints(x.data(), gp.data());
+    x[i] = x0[i] - h;
+    const double fm = p.objective(x.data());
+    p.constraints(x.data(), gm.data());
+    grad_fd[i] = (fp - fm) / (2 * h);
+    for (int r = 0; r < m; ++r) J_fd(r, i) = (gp[r] - gm[r]) / (2 * h);
+  }
+  const double gscale = std::max(1.0, grad_fd.cwiseAbs().maxCoeff());
+  for (int i = 0; i < n; ++i) ASSERT_NEAR(grad[i], grad_fd[i], kRelTol * gscale) << "objective gradient, variable " << i;
+  for (int r = 0; r < m; ++r) {
+    const double rscale = std::max(1.0, J_fd.row(r).cwiseAbs().maxCoeff());
+    for (int i = 0; i < n; ++i) {
+      if (!declared(r, i))
+        ASSERT_LT(std::abs(J_fd(r, i)), 1e-7 * rscale)
+            << "undeclared nonzero: row " << r << " (" << family_name(p.row_family(r)) << "), variable " << i;
+      else
+        ASSERT_NEAR(J_analytic(r, i), J_fd(r, i), kRelTol * rscale)
+            << "row " << r << " (" << family_name(p.row_family(r)) << "), variable " << i;
+    }
+  }
+}
+
+TEST(MotionProblem, KickGradientsMatchFiniteDifferencesAndSparsityIsExact) {
+  Fixture f;
+  MotionProblem p(f.c, f.model);
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 2; ++trial) check_derivatives(p, random_point(p, rng));
+}
+
+TEST(MotionProblem, TorqueSquaredCriterionAndFixedTfGradients) {
+  Fixture f({"criterion.type=\"torque_squared\"", "motion.tf_free=false", "motion.npj=7",
+             "discretization.constraint_instants=7", "discretization.integration_points=31"});
+  MotionProblem p(f.c, f.model);
+  EXPECT_FALSE(p.tf_free());
+  std::mt19937 rng(12);
+  check_derivatives(p, random_point(p, rng));
+}
+
+TEST(MotionProblem, EveryFamilyHasRowsInTheKick) {
+  Fixture f;
+  MotionProblem p(f.c, f.model);
+  std::set<Family> seen;
+  for (int r = 0; r < p.num_constraints(); ++r) seen.insert(p.row_family(r));
+  for (Family fam : {Family::kJointLimits, Family::kActuator, Family::kVelocity, Family::kContact, Family::kPosition,
+                     Family::kHalfSpace, Family::kOrientation})
+    EXPECT_TRUE(seen.count(fam)) << family_name(fam);
+  // 30 joints × 5 parameters + tf (paper: 151 parameters).
+  EXPECT_EQ(p.num_variables(), 151);
+}
+
+}  // namespace
+}  // namespace motopt::problem
