@@ -37,7 +37,7 @@ file(GLOB MOTOPT_LIB_SOURCES CONFIGURE_DEPENDS
 add_library(motopt_lib STATIC ${MOTOPT_LIB_SOURCES})
 target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus
-                      OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT nlohmann_json::nlohmann_json)
+                      OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT nlohmann_json::nlohmann_json xxhash)
 target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
 target_compile_definitions(motopt_lib PUBLIC MOTOPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

@@ -109,3 +109,54 @@ TEST(MotionProblem, EveryFamilyHasRowsInTheKick) {
 
 }  // namespace
 }  // namespace motopt::problem
+
+namespace motopt::problem {
+namespace {
+
+// The Lagrangian Hessian (forward differences of the analytic gradients, spline locality) against
+// central differences of the analytic Lagrangian gradient assembled independently from
+// objective_gradient and jacobian.
+TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
+  Case c = load_case(std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml",
+                     {"motion.npj=7", "discretization.constraint_instants=5", "discretization.integration_points=21"});
+  const Model model = solver::load_case_model(c);
+  for (int threads : {1, 2}) {
+    c.threads = threads;
+    MotionProblem p(c, model);
+    std::mt19937 rng(21);
+    const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_jacobian_nonzeros();
+    std::vector<double> x = random_point(p, rng), lambda(m), H(p.num_hessian_nonzeros());
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (double& l : lambda) l = u(rng);
+    const double sigma = 0.7;
+    p.lagrangian_hessian(x.data(), sigma, lambda.data(), H.data());
+    std::vector<int> rows(nnz), cols(nnz);
+    p.jacobian_structure(rows.data(), cols.data());
+    auto grad_L = [&](const std::vector<double>& xx) {
+      std::vector<double> g(n), jac(nnz);
+      p.objective_gradient(xx.data(), g.data());
+      for (double& v : g) v *= sigma;
+      p.jacobian(xx.data(), jac.data());
+      for (int e = 0; e < nnz; ++e) g[cols[e]] += lambda[rows[e]] * jac[e];
+      return g;
+    };
+    Eigen::MatrixXd ref(n, n);
+    for (int v = 0; v < n; ++v) {
+      const double h = 1e-5 * std::max(1.0, std::abs(x[v]));
+      std::vector<double> xp = x, xm = x;
+      xp[v] += h, xm[v] -= h;
+      const auto gp = grad_L(xp), gm = grad_L(xm);
+      for (int k = 0; k < n; ++k) ref(k, v) = (gp[k] - gm[k]) / (2 * h);
+    }
+    ref = 0.5 * (ref + ref.transpose()).eval();
+    const double scale = std::max(1.0, ref.cwiseAbs().maxCoeff());
+    int e = 0;
+    for (int r = 0; r < n; ++r)
+      for (int col = 0; col <= r; ++col, ++e)
+        // Forward differences with h ≈ 1.5e-8: error ≈ h·|∇³L| + ε·|∇L|/h ≈ 1e-6 relative.
+        ASSERT_NEAR(H[e], ref(r, col), 1e-4 * scale) << "H(" << r << "," << col << ") threads " << threads;
+  }
+}
+
+}  // namespace
+}  // namespace motopt::problem

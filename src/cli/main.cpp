@@ -14,12 +14,20 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   motopt::cli::add_dynamics_command(app);
   motopt::cli::add_solve_command(app);
+  motopt::cli::add_plan_command(app);
+  motopt::cli::add_run_command(app);
+  motopt::cli::add_worker_command(app);
+  motopt::cli::add_query_command(app);
+  motopt::cli::add_show_command(app);
+  motopt::cli::add_export_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const motopt::cli::ExitCode& e) {
+    return e.code;
   } catch (const CLI::ParseError& e) {
     std::cerr << "motopt: error: " << e.what() << "\n";
     return 2;

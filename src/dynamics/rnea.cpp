@@ -207,8 +207,9 @@ Vector3 center_of_mass(const Model& model, const Data& d) {
 void center_of_mass_jacobian(const Model& model, const Data& d, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J) {
   const double m_total = model.total_mass();
   // Subtree sums of m and m·c, accumulated leaves first (bodies are in topological order).
-  Eigen::VectorXd m_sub(model.nq);
-  Eigen::Matrix<double, 3, Eigen::Dynamic> mc_sub(3, model.nq);
+  thread_local Eigen::VectorXd m_sub;                       // scratch, sized once per thread
+  thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> mc_sub;
+  m_sub.resize(model.nq), mc_sub.resize(3, model.nq);
   for (int k = 0; k < model.nq; ++k) {
     m_sub[k] = model.inertia[k].mass;
     mc_sub.col(k) = model.inertia[k].mass * d.X_W_body[k].act(model.inertia[k].com);

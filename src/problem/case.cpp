@@ -106,7 +106,8 @@ toml::table to_table(const Case& c, const std::string& urdf_given, const std::st
                                      {"integration_points", c.integration_points}}},
       {"constraints", constraints},
       {"criterion", toml::table{{"type", c.criterion == Criterion::kEnergy ? "energy" : "torque_squared"}}},
-      {"solver", toml::table{{"lbfgs_history", c.lbfgs_history}, {"max_iter", c.max_iter}, {"tol", c.tol},
+      {"solver", toml::table{{"hessian", c.hessian}, {"lbfgs_iterations", c.lbfgs_iterations},
+                             {"lbfgs_history", c.lbfgs_history}, {"max_iter", c.max_iter}, {"tol", c.tol},
                              {"constr_viol_tol", c.constr_viol_tol}, {"acceptable_tol", c.acceptable_tol},
                              {"max_cpu_time", c.max_cpu_time}, {"threads", c.threads},
                              {"dense_check_rate", c.dense_check_rate}, {"ipopt", ipopt}}}};
@@ -276,8 +277,13 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
   if (const toml::table* t = optional_table(file, doc, "", "solver")) {
     const std::string p = "solver.";
     tu::check_keys(file, *t, p,
-                   {"lbfgs_history", "max_iter", "tol", "constr_viol_tol", "acceptable_tol", "max_cpu_time", "threads",
+                   {"hessian", "lbfgs_iterations", "lbfgs_history", "max_iter", "tol", "constr_viol_tol", "acceptable_tol", "max_cpu_time", "threads",
                     "dense_check_rate", "ipopt"});
+    c.hessian = tu::get_string_or(file, *t, p, "hessian", c.hessian);
+    require(c.hessian == "lbfgs" || c.hessian == "exact" || c.hessian == "lbfgs-then-exact", file, *t, p, "hessian",
+            "expected \"lbfgs\", \"exact\" or \"lbfgs-then-exact\"");
+    c.lbfgs_iterations = static_cast<int>(tu::get_integer_or(file, *t, p, "lbfgs_iterations", c.lbfgs_iterations));
+    require(c.lbfgs_iterations >= 0, file, *t, p, "lbfgs_iterations", "must be ≥ 0");
     c.lbfgs_history = static_cast<int>(tu::get_integer_or(file, *t, p, "lbfgs_history", c.lbfgs_history));
     require(c.lbfgs_history >= 1 && c.lbfgs_history <= 1000, file, *t, p, "lbfgs_history", "must be in [1, 1000]");
     c.max_iter = static_cast<int>(tu::get_integer_or(file, *t, p, "max_iter", c.max_iter));

@@ -76,6 +76,11 @@ struct Case {
   Criterion criterion = Criterion::kEnergy;
 
   // [solver]
+  // "lbfgs": limited-memory BFGS only (the paper's); "exact": the Lagrangian Hessian by differences
+  // of the exact gradients; "lbfgs-then-exact": L-BFGS for at most lbfgs_iterations, then the
+  // exact Hessian warm-started from there to converge.
+  std::string hessian = "lbfgs-then-exact";
+  int lbfgs_iterations = 100;
   int lbfgs_history = 70;
   int max_iter = 1000;
   double tol = 1e-6;

@@ -6,6 +6,8 @@
 #include <limits>
 #include <numbers>
 
+#include <omp.h>
+
 #include "dynamics/rnea.hpp"
 #include "model/errors.hpp"
 
@@ -113,8 +115,6 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   n_ = nq * spline_.num_params() + (c.tf_free ? 1 : 0);
   P_.resize(spline_.num_params(), nq);
   cq_.resize(nq), cqd_.resize(nq), cqdd_.resize(nq);
-  J_link_.resize(6, nq);
-  J_com_.resize(3, nq);
   dg_du_.resize(nq), dg_dq_.resize(nq), dg_dqd_.resize(nq), dg_dqdd_.resize(nq);
   build_instants();
   build_rows();
@@ -476,16 +476,21 @@ void MotionProblem::row_gradient(const Row& r, const InstantState& st, double* c
     case Kind::kPosition:
     case Kind::kHalfSpace: {
       const int link = r.kind == Kind::kPosition ? position_link_[r.index] : half_space_link_[r.index];
-      dynamics::link_jacobian(model_, d, link, J_link_);
+      // Per-thread scratch: row_gradient runs in parallel in lagrangian_hessian.
+      thread_local Eigen::Matrix<double, 6, Eigen::Dynamic> J_link;
+      J_link.resize(6, model_.nq);
+      dynamics::link_jacobian(model_, d, link, J_link);
       for (int e = 0; e < n; ++e) {
-        const Vector3 v = J_link_.col(r.joints[e]).tail<3>();
+        const Vector3 v = J_link.col(r.joints[e]).tail<3>();
         cq[e] = r.kind == Kind::kPosition ? v[r.component] : c_.half_spaces[r.index].normal.dot(v);
       }
       return;
     }
     case Kind::kCom: {
-      dynamics::center_of_mass_jacobian(model_, d, J_com_);
-      for (int e = 0; e < n; ++e) cq[e] = J_com_(r.component, r.joints[e]);
+      thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
+      J_com.resize(3, model_.nq);
+      dynamics::center_of_mass_jacobian(model_, d, J_com);
+      for (int e = 0; e < n; ++e) cq[e] = J_com(r.component, r.joints[e]);
       return;
     }
     case Kind::kOrientation: {
@@ -525,6 +530,107 @@ void MotionProblem::jacobian(const double* x, double* values) {
       values[e++] = d;
     }
   }
+}
+
+void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& st, double tf_now, double sigma,
+                                                    const double* lambda, double* cq, double* cqd, double* cqdd,
+                                                    double* out) const {
+  const int np = spline_.num_params(), nq = model_.nq;
+  auto scatter = [&](const std::vector<int>& joints, double scale, bool tf_dependent) {
+    const int n = static_cast<int>(joints.size());
+    for (int k = 0; k < n; ++k) {
+      const int j = joints[k];
+      for (int l = 0; l < st.w.count; ++l)
+        out[j * np + st.w.index[l]] += scale * (cq[k] * st.w.w[l] + cqd[k] * st.w.dw[l] / tf_now +
+                                                cqdd[k] * st.w.ddw[l] / (tf_now * tf_now));
+    }
+    if (tf_dependent && c_.tf_free) {
+      double d = 0.0;
+      for (int k = 0; k < n; ++k) d -= (cqd[k] * st.qd[joints[k]] + 2.0 * cqdd[k] * st.qdd[joints[k]]) / tf_now;
+      out[n_ - 1] += scale * d;
+    }
+  };
+  if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
+    // Objective share: tf · w_i · g(state_i), as in objective_gradient.
+    const auto& u = st.data.tau;
+    Eigen::Map<Eigen::VectorXd> dg_dq(cq, nq), dg_dqd(cqd, nq), dg_dqdd(cqdd, nq);
+    Eigen::VectorXd dg_du = c_.criterion == Criterion::kEnergy ? Eigen::VectorXd(2.0 * joule_coefficient_.cwiseProduct(u) + st.qd)
+                                                               : Eigen::VectorXd(2.0 * u);
+    dg_dq.noalias() = st.data.dtau_dq.transpose() * dg_du;
+    dg_dqd.noalias() = st.data.dtau_dqd.transpose() * dg_du;
+    if (c_.criterion == Criterion::kEnergy) dg_dqd += u;
+    dg_dqdd.noalias() = st.data.dtau_dqdd.transpose() * dg_du;
+    std::vector<int> all(nq);
+    for (int k = 0; k < nq; ++k) all[k] = k;
+    scatter(all, sigma * tf_now * wq, true);
+    if (c_.tf_free) out[n_ - 1] += sigma * wq * integrand(st, c_.criterion);
+  }
+  for (int r : rows_at_instant_[i]) {
+    if (lambda[r] == 0.0) continue;
+    row_gradient(rows_[r], st, cq, cqd, cqdd);
+    scatter(rows_[r].joints, lambda[r], rows_[r].tf_dependent);
+  }
+}
+
+void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
+  const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
+  const int threads = std::max(1, c_.threads);
+  if (rows_at_instant_.empty()) {
+    rows_at_instant_.assign(count, {});
+    for (size_t r = 0; r < rows_.size(); ++r) rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
+    instants_of_param_.assign(np, {});
+    for (int i = 0; i < count; ++i)
+      for (int l = 0; l < instants_[i].w.count; ++l) instants_of_param_[instants_[i].w.index[l]].push_back(i);
+    grad_share_.resize(n_, count);
+    hess_states_.assign(threads, InstantState(model_));
+    hess_cols_.assign(threads, Eigen::VectorXd(n_));
+  }
+  ensure(x, true);
+  Stopwatch sw(eval_seconds_);
+  const double tf0 = tf(x);
+  const Eigen::MatrixXd P0 = params(x);
+  // Each instant's share of ∇L at x.
+  grad_share_.setZero();
+#pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
+  for (int i = 0; i < count; ++i) {
+    std::vector<double> c1(nq), c2(nq), c3(nq);
+    add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, c1.data(), c2.data(), c3.data(),
+                                    grad_share_.col(i).data());
+  }
+  // Column v: forward difference of the shares of the instants where variable v is live
+  // (spline locality: q(t_i) depends on 4 of the npj coefficients; tf on every instant).
+  // h = √ε·max(1, |x_v|): error O(h·|∇³L|).
+  constexpr double kRelStep = 1.4901161193847656e-08;
+  Eigen::MatrixXd H(n_, n_);
+  std::vector<int> all_instants(count);
+  for (int i = 0; i < count; ++i) all_instants[i] = i;
+#pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
+  for (int v = 0; v < n_; ++v) {
+    const int t = threads > 1 ? omp_get_thread_num() : 0;
+    InstantState& st = hess_states_[t];
+    Eigen::VectorXd& col = hess_cols_[t];
+    std::vector<double> c1(nq), c2(nq), c3(nq);
+    const double h = kRelStep * std::max(1.0, std::abs(x[v]));
+    Eigen::MatrixXd P = P0;
+    double tf1 = tf0;
+    const bool is_tf = c_.tf_free && v == n_ - 1;
+    if (is_tf) tf1 += h;
+    else P(v % np, v / np) += h;
+    const std::vector<int>& live = is_tf ? all_instants : instants_of_param_[v % np];
+    col.setZero();
+    for (int i : live) {
+      st.s = instants_[i].s;
+      st.w = instants_[i].w;
+      set_state(st, P, tf1);
+      compute(st, true);
+      add_instant_lagrangian_gradient(i, st, tf1, sigma, lambda, c1.data(), c2.data(), c3.data(), col.data());
+      col -= grad_share_.col(i);
+    }
+    H.col(v) = col / h;
+  }
+  int e = 0;
+  for (int r = 0; r < n_; ++r)
+    for (int c = 0; c <= r; ++c) values[e++] = 0.5 * (H(r, c) + H(c, r));
 }
 
 MotionProblem::Violations MotionProblem::violations(const double* x, double rate) {

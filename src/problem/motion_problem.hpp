@@ -75,6 +75,12 @@ class MotionProblem {
   void constraints(const double* x, double* g);
   void jacobian(const double* x, double* values);
 
+  /// Lower triangle (row ≥ col, row-major order: (0,0), (1,0), (1,1), (2,0), …) of the Hessian of
+  /// the Lagrangian σ f + Σ λ_r g_r, by forward differences of the analytic gradients (one
+  /// gradient evaluation per variable), symmetrized. n(n+1)/2 values.
+  void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values);
+  int num_hessian_nonzeros() const { return n_ * (n_ + 1) / 2; }
+
   /// Duration and parameter matrix (params × nq) of a variable vector.
   double tf(const double* x) const { return c_.tf_free ? x[n_ - 1] : c_.tf; }
   Eigen::MatrixXd params(const double* x) const;
@@ -149,9 +155,16 @@ class MotionProblem {
   bool values_valid_ = false, derivatives_valid_ = false;
   Eigen::MatrixXd P_;
   Eigen::VectorXd cq_, cqd_, cqdd_;
-  mutable Eigen::Matrix<double, 6, Eigen::Dynamic> J_link_;  // scratch of row_gradient
-  mutable Eigen::Matrix<double, 3, Eigen::Dynamic> J_com_;
   Eigen::VectorXd dg_du_, dg_dq_, dg_dqd_, dg_dqdd_;         // scratch of objective_gradient
+  // Hessian by differences: per instant, its rows, its share of ∇L at x, and scratch states.
+  std::vector<std::vector<int>> rows_at_instant_;
+  std::vector<std::vector<int>> instants_of_param_;  // per spline parameter index l: instants where it is live
+  Eigen::MatrixXd grad_share_;                        // n × instants: instant i's share of ∇L at x
+  std::vector<InstantState> hess_states_;             // one scratch state per thread
+  std::vector<Eigen::VectorXd> hess_cols_;            // one scratch column per thread
+  /// Adds instant st's share of ∇(σ f + Σ λ g) (objective term of instant i and the rows at i) to out.
+  void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+                                       double* cq, double* cqd, double* cqdd, double* out) const;
   double eval_seconds_ = 0.0;
   int eval_count_ = 0;
 };

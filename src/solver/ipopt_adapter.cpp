@@ -8,14 +8,20 @@
 
 namespace motopt::solver {
 namespace {
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+}  // namespace
+
+double steady_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+namespace {
+double now() { return steady_seconds(); }
 bool all_finite(const double* v, int n) {
   return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
 }
 }  // namespace
 
-IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result)
-    : problem_(problem), options_(options), result_(result), t0_(now()) {}
+IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result,
+                           bool exact_hessian, int iteration_offset, double t0)
+    : problem_(problem), options_(options), result_(result), t0_(t0), exact_hessian_(exact_hessian),
+      iteration_offset_(iteration_offset) {}
 
 double IpoptAdapter::seconds_since_start() const { return now() - t0_; }
 
@@ -24,7 +30,7 @@ bool IpoptAdapter::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& 
   n = problem_.num_variables();
   m = problem_.num_constraints();
   nnz_jac_g = problem_.num_jacobian_nonzeros();
-  nnz_h_lag = 0;  // limited-memory BFGS
+  nnz_h_lag = exact_hessian_ ? problem_.num_hessian_nonzeros() : 0;  // 0: limited-memory BFGS
   index_style = C_STYLE;
   return true;
 }
@@ -85,11 +91,25 @@ bool IpoptAdapter::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt:
   return all_finite(values, nele_jac);
 }
 
+bool IpoptAdapter::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+                          const Ipopt::Number* lambda, bool, Ipopt::Index nele_hess, Ipopt::Index* iRow,
+                          Ipopt::Index* jCol, Ipopt::Number* values) {
+  if (!exact_hessian_) return false;
+  if (!values) {
+    int e = 0;
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c <= r; ++c) iRow[e] = r, jCol[e++] = c;
+    return true;
+  }
+  problem_.lagrangian_hessian(x, obj_factor, lambda, values);
+  return all_finite(values, nele_hess);
+}
+
 bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
                                          Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number,
                                          Ipopt::Number, Ipopt::Number, Ipopt::Number alpha_pr, Ipopt::Index,
                                          const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
-  IterationLog it{iter, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
+  IterationLog it{iter + iteration_offset_, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
                   seconds_since_start()};
   result_.log.push_back(it);
   if (options_.on_iteration) options_.on_iteration(it);

@@ -8,9 +8,15 @@
 
 namespace motopt::solver {
 
+/// Seconds on the steady clock.
+double steady_seconds();
+
 class IpoptAdapter : public Ipopt::TNLP {
  public:
-  IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result);
+  /// `exact_hessian`: provide the (finite-difference) Lagrangian Hessian instead of L-BFGS.
+  /// `t0`: steady-clock seconds at the start of the whole solve (iteration log times).
+  IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result, bool exact_hessian,
+               int iteration_offset, double t0);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override;
@@ -24,6 +30,9 @@ class IpoptAdapter : public Ipopt::TNLP {
   bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Number* g) override;
   bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Index nele_jac,
                   Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Index m,
+              const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess, Ipopt::Index* iRow,
+              Ipopt::Index* jCol, Ipopt::Number* values) override;
   bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
                              Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number d_norm,
                              Ipopt::Number regularization_size, Ipopt::Number alpha_du, Ipopt::Number alpha_pr,
@@ -41,6 +50,8 @@ class IpoptAdapter : public Ipopt::TNLP {
   const SolveOptions& options_;
   SolveResult& result_;
   double t0_;
+  bool exact_hessian_;
+  int iteration_offset_;
 };
 
 }  // namespace motopt::solver

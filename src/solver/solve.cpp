@@ -1,10 +1,10 @@
 #include "solver/solve.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 
 #include <IpIpoptApplication.hpp>
+#include <IpRegOptions.hpp>
 #include <IpSolveStatistics.hpp>
 
 #include "model/errors.hpp"
@@ -38,21 +38,27 @@ const char* status_name(Ipopt::ApplicationReturnStatus s) {
   return "Unknown_Status";
 }
 
-/// An option value from the case file: integer, number or string, by what it parses as.
-bool set_option(Ipopt::OptionsList& opts, const std::string& key, const std::string& value) {
+/// An option value from the case file, converted to the type Ipopt registered for the option.
+bool set_option(Ipopt::IpoptApplication& app, const std::string& key, const std::string& value) {
+  Ipopt::OptionsList& opts = *app.Options();
+  const Ipopt::SmartPtr<const Ipopt::RegisteredOption> reg = app.RegOptions()->GetOption(key);
+  if (!IsValid(reg)) return false;
   try {
     size_t used = 0;
-    const long long i = std::stoll(value, &used);
-    if (used == value.size()) return opts.SetIntegerValue(key, static_cast<Ipopt::Index>(i));
+    switch (reg->Type()) {
+      case Ipopt::OT_Integer: {
+        const long long i = std::stoll(value, &used);
+        return used == value.size() && opts.SetIntegerValue(key, static_cast<Ipopt::Index>(i));
+      }
+      case Ipopt::OT_Number: {
+        const double d = std::stod(value, &used);
+        return used == value.size() && opts.SetNumericValue(key, d);
+      }
+      default: return opts.SetStringValue(key, value);
+    }
   } catch (const std::exception&) {
+    return false;
   }
-  try {
-    size_t used = 0;
-    const double d = std::stod(value, &used);
-    if (used == value.size()) return opts.SetNumericValue(key, d);
-  } catch (const std::exception&) {
-  }
-  return opts.SetStringValue(key, value);
 }
 
 }  // namespace
@@ -61,53 +67,83 @@ Model load_case_model(const problem::Case& c) {
   return load_model(c.urdf, c.support_link, c.actuators.empty() ? std::nullopt : std::optional<std::string>(c.actuators));
 }
 
+namespace {
+
+/// One Ipopt run on `problem` from `warm` (or the case's initial point). Appends to result.log.
+Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::MotionProblem& problem, bool exact_hessian,
+                                         int max_iter, double tol, const std::optional<WarmStart>& warm,
+                                         const SolveOptions& options, SolveResult& result, double t0) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  Ipopt::OptionsList& o = *app->Options();
+  o.SetIntegerValue("print_level", 0);
+  o.SetStringValue("sb", "yes");
+  if (exact_hessian) {
+    o.SetStringValue("hessian_approximation", "exact");
+  } else {
+    o.SetStringValue("hessian_approximation", "limited-memory");
+    o.SetIntegerValue("limited_memory_max_history", c.lbfgs_history);
+    // ../shared/IPOPT.md: folds the low-rank update into the matrix instead of ≈ 2·history back-solves.
+    o.SetStringValue("limited_memory_aug_solver", "extended");
+  }
+  // ../shared/IPOPT.md: a cheaper MUMPS ordering and no delayed pivots as μ → 0.
+  o.SetIntegerValue("mumps_permuting_scaling", 1);
+  o.SetNumericValue("mumps_pivtol", 1e-10);
+  o.SetIntegerValue("mumps_scaling", 0);
+  o.SetNumericValue("tol", tol);
+  o.SetNumericValue("constr_viol_tol", c.constr_viol_tol);
+  o.SetNumericValue("acceptable_tol", c.acceptable_tol);
+  o.SetIntegerValue("max_iter", max_iter);
+  o.SetNumericValue("max_cpu_time", c.max_cpu_time);
+  if (warm) {
+    o.SetStringValue("warm_start_init_point", "yes");
+    o.SetNumericValue("mu_init", 1e-4);
+  }
+  for (const auto& [k, v] : c.ipopt_options)
+    if (!set_option(*app, k, v))
+      throw InputError(c.file + ": key 'solver.ipopt." + k + "': Ipopt rejects the option or its value '" + v + "'");
+  if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("Ipopt failed to initialize");
+  SolveOptions phase = options;
+  phase.warm_start = warm;
+  const int offset = result.log.empty() ? 0 : result.log.back().iter + 1;
+  Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0);
+  const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats))
+    result.iterations += stats->IterationCount();
+  return status;
+}
+
+}  // namespace
+
 SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = steady_seconds();
   problem::MotionProblem problem(c, model);
   SolveResult result;
   result.n = problem.num_variables();
   result.m = problem.num_constraints();
   result.nnz_jacobian = problem.num_jacobian_nonzeros();
 
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  Ipopt::OptionsList& o = *app->Options();
-  o.SetIntegerValue("print_level", 0);
-  o.SetStringValue("sb", "yes");
-  o.SetStringValue("hessian_approximation", "limited-memory");
-  o.SetIntegerValue("limited_memory_max_history", c.lbfgs_history);
-  // ../shared/IPOPT.md: these four made a kick-shaped problem 4–6× faster on Debian's MUMPS.
-  o.SetStringValue("limited_memory_aug_solver", "extended");
-  o.SetIntegerValue("mumps_permuting_scaling", 1);
-  o.SetNumericValue("mumps_pivtol", 1e-10);
-  o.SetIntegerValue("mumps_scaling", 0);
-  o.SetNumericValue("tol", c.tol);
-  o.SetNumericValue("constr_viol_tol", c.constr_viol_tol);
-  o.SetNumericValue("acceptable_tol", c.acceptable_tol);
-  o.SetIntegerValue("max_iter", c.max_iter);
-  o.SetNumericValue("max_cpu_time", c.max_cpu_time);
-  if (options.warm_start) {
-    o.SetStringValue("warm_start_init_point", "yes");
-    o.SetNumericValue("mu_init", 1e-4);
+  Ipopt::ApplicationReturnStatus status;
+  if (c.hessian == "lbfgs" || c.hessian == "exact") {
+    status = run_ipopt(c, problem, c.hessian == "exact", c.max_iter, c.tol, options.warm_start, options, result, t0);
+  } else {
+    // Phase 1: L-BFGS, cheap iterations, to the neighbourhood of a solution; phase 2: the exact
+    // Hessian from there (with the multipliers) to meet the optimality conditions.
+    status = run_ipopt(c, problem, false, std::min(c.max_iter, c.lbfgs_iterations), c.tol, options.warm_start, options,
+                       result, t0);
+    const bool phase1_done = status == Ipopt::Solve_Succeeded;
+    const bool have_iterate = static_cast<int>(result.x.size()) == result.n;
+    if (!phase1_done && have_iterate && result.iterations < c.max_iter) {
+      WarmStart ws{result.x, result.z_L, result.z_U, result.lambda};
+      status = run_ipopt(c, problem, true, c.max_iter - result.iterations, c.tol, ws, options, result, t0);
+    }
   }
-  for (const auto& [k, v] : c.ipopt_options)
-    if (!set_option(o, k, v))
-      throw InputError(c.file + ": key 'solver.ipopt." + k + "': Ipopt rejects the option or its value '" + v + "'");
-  if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("Ipopt failed to initialize");
-
-  Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, options, result);
-  const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   result.status = status_name(status);
   result.status_code = static_cast<int>(status);
   result.optimal = status == Ipopt::Solve_Succeeded;
-  if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats))
-    result.iterations = stats->IterationCount();
-  else
-    result.iterations = result.log.empty() ? 0 : result.log.back().iter;
 
   result.time_evaluations = problem.evaluation_seconds();
   result.evaluations = problem.evaluation_count();
-  const auto t1 = std::chrono::steady_clock::now();
-  result.time_total = std::chrono::duration<double>(t1 - t0).count();
+  result.time_total = steady_seconds() - t0;
   result.time_ipopt = result.time_total - result.time_evaluations;
 
   if (static_cast<int>(result.x.size()) != result.n) {  // Ipopt stopped before any iterate

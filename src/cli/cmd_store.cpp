@@ -1,0 +1,320 @@
+// motopt query / show / export: reading a results database (src/store, schema in store/schema.md).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include <console_bridge/console.h>
+#include <nlohmann/json.hpp>
+#include <urdf_parser/urdf_parser.h>
+
+#include "cli/commands.hpp"
+#include "cli/output.hpp"
+#include "dynamics/rnea.hpp"
+#include "model/errors.hpp"
+#include "problem/motion_problem.hpp"
+#include "solver/solve.hpp"
+#include "store/database.hpp"
+#include "study/study.hpp"
+
+namespace motopt::cli {
+namespace {
+
+using store::QueryTable;
+using store::ValueType;
+
+// ---------------------------------------------------------------------------------------------
+// query
+
+/// Display width of UTF-8 text: one column per code point (continuation bytes do not count).
+size_t display_width(const std::string& s) {
+  size_t n = 0;
+  for (unsigned char c : s) n += (c & 0xC0) != 0x80;
+  return n;
+}
+
+/// One line per row in the table format: control characters shown as escapes.
+std::string escape_for_table(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c == '\t') out += "\\t";
+    else out += c;
+  }
+  return out;
+}
+
+void print_table(std::ostream& os, const QueryTable& t) {
+  const size_t n = t.columns.size();
+  std::vector<std::vector<std::string>> cells;
+  std::vector<size_t> width(n, 0);
+  std::vector<bool> numeric(n, true);  // right-aligned: every non-NULL value is a number
+  for (size_t c = 0; c < n; ++c) width[c] = display_width(t.columns[c]);
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    std::vector<std::string> row;
+    for (size_t c = 0; c < n; ++c) {
+      row.push_back(t.rows[r][c] ? escape_for_table(*t.rows[r][c]) : "NULL");
+      width[c] = std::max(width[c], display_width(row.back()));
+      const ValueType ty = t.types[r][c];
+      if (ty != ValueType::kInteger && ty != ValueType::kReal && ty != ValueType::kNull) numeric[c] = false;
+    }
+    cells.push_back(std::move(row));
+  }
+  auto print_row = [&](const std::vector<std::string>& row) {
+    std::string line;
+    for (size_t c = 0; c < n; ++c) {
+      const std::string pad(width[c] - display_width(row[c]), ' ');
+      if (c) line += "  ";
+      line += numeric[c] ? pad + row[c] : row[c] + (c + 1 < n ? pad : "");
+    }
+    os << line << "\n";
+  };
+  print_row(t.columns);
+  std::string rule;
+  for (size_t c = 0; c < n; ++c) rule += (c ? "  " : "") + std::string(width[c], '-');
+  os << rule << "\n";
+  for (const auto& row : cells) print_row(row);
+  os << "(" << t.rows.size() << (t.rows.size() == 1 ? " row)\n" : " rows)\n");
+}
+
+/// RFC 4180: a field with a comma, a quote or a line break is quoted, quotes doubled. NULL is an
+/// empty field, an empty string "".
+std::string csv_field(const std::optional<std::string>& v) {
+  if (!v) return "";
+  if (!v->empty() && v->find_first_of(",\"\r\n") == std::string::npos) return *v;
+  std::string q = "\"";
+  for (char c : *v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+void print_csv(std::ostream& os, const QueryTable& t) {
+  for (size_t c = 0; c < t.columns.size(); ++c) os << (c ? "," : "") << csv_field(t.columns[c]);
+  os << "\n";
+  for (const auto& row : t.rows) {
+    for (size_t c = 0; c < row.size(); ++c) os << (c ? "," : "") << csv_field(row[c]);
+    os << "\n";
+  }
+}
+
+/// An array of objects, one per row; numbers stay numbers (non-finite REALs become null, as JSON
+/// has none); a repeated column name gets ":2", ":3", … appended.
+void print_json(std::ostream& os, const QueryTable& t) {
+  std::vector<std::string> keys;
+  std::map<std::string, int> seen;
+  for (const auto& c : t.columns) {
+    const int k = ++seen[c];
+    keys.push_back(k == 1 ? c : c + ":" + std::to_string(k));
+  }
+  os << "[";
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    nlohmann::ordered_json o = nlohmann::ordered_json::object();
+    for (size_t c = 0; c < keys.size(); ++c) {
+      const auto& v = t.rows[r][c];
+      switch (t.types[r][c]) {
+        case ValueType::kNull: o[keys[c]] = nullptr; break;
+        case ValueType::kInteger: o[keys[c]] = std::stoll(*v); break;
+        case ValueType::kReal: {
+          const double d = std::strtod(v->c_str(), nullptr);
+          o[keys[c]] = std::isfinite(d) ? nlohmann::ordered_json(d) : nlohmann::ordered_json(nullptr);
+          break;
+        }
+        default: o[keys[c]] = *v;
+      }
+    }
+    os << (r ? ",\n " : "\n ") << o.dump();
+  }
+  os << (t.rows.empty() ? "]\n" : "\n]\n");
+}
+
+struct QueryOptions {
+  std::string db, sql, format = "table";
+};
+
+void run_query(const QueryOptions& o) {
+  store::Database db = store::Database::open(o.db, false);
+  const QueryTable t = db.query(o.sql);
+  if (o.format == "csv") print_csv(std::cout, t);
+  else if (o.format == "json") print_json(std::cout, t);
+  else print_table(std::cout, t);
+}
+
+// ---------------------------------------------------------------------------------------------
+// show
+
+std::string stats_text(const store::Stats& s, const char* format) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, format, s.min, s.median, s.max);
+  return buf;
+}
+
+void run_show(const std::string& path) {
+  store::Database db = store::Database::open(path, false);
+  const QueryTable totals = db.query("SELECT status, count(*) FROM cases GROUP BY status ORDER BY status");
+  int cases = 0;
+  std::string by_status;
+  for (const auto& row : totals.rows) {
+    cases += std::stoi(*row[1]);
+    by_status += (by_status.empty() ? "" : ", ") + *row[1] + " " + *row[0];
+  }
+  const std::vector<store::StudySummary> studies = db.study_summaries();
+  std::printf("%s: %zu stud%s, %d case%s%s%s%s\n", path.c_str(), studies.size(), studies.size() == 1 ? "y" : "ies", cases,
+              cases == 1 ? "" : "s", by_status.empty() ? "" : " (", by_status.c_str(), by_status.empty() ? "" : ")");
+  for (const auto& s : studies) {
+    std::printf("\nstudy %lld  %s  (%s)\n", static_cast<long long>(s.id), s.name.c_str(), s.file.c_str());
+    if (!s.description.empty()) std::printf("  description  %s\n", s.description.c_str());
+    std::printf("  started      %s on %s, motopt %s (git %s)\n", s.started_at.c_str(), s.host.c_str(),
+                s.motopt_version.c_str(), s.git_commit.c_str());
+    std::string grids;
+    for (const auto& [g, n] : s.grids) grids += (grids.empty() ? "" : ", ") + g + " (" + std::to_string(n) + ")";
+    if (!grids.empty()) std::printf("  grids        %s\n", grids.c_str());
+    std::string statuses;
+    for (const char* st : {"done", "failed", "running", "pending"})
+      if (auto it = s.by_status.find(st); it != s.by_status.end())
+        statuses += (statuses.empty() ? "" : ", ") + std::to_string(it->second) + " " + st;
+    std::printf("  cases        %d%s%s\n", s.cases, statuses.empty() ? "" : ": ", statuses.c_str());
+    const int done = s.by_status.count("done") ? s.by_status.at("done") : 0;
+    if (done == 0) continue;
+    std::printf("  optimal      %d of %d done\n", s.optimal, done);
+    if (s.energy.count > 0)
+      std::printf("  energy       %s J (%d cases)\n", stats_text(s.energy, "min %.4g / median %.4g / max %.4g").c_str(),
+                  s.energy.count);
+    else
+      std::printf("  energy       none (no actuator data)\n");
+    std::printf("  iterations   median %.0f (min %.0f, max %.0f)\n", s.iterations.median, s.iterations.min, s.iterations.max);
+    std::printf("  time total   median %.3g s (min %.3g, max %.3g)\n", s.time_total.median, s.time_total.min,
+                s.time_total.max);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// export
+
+/// Swallows urdfdom's console output (the model loader has already reported any problem).
+class SilentConsole : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string&, console_bridge::LogLevel, const char*, int) override {}
+};
+
+/// Each URDF link's parent link (null for the URDF root), for drawing the robot as a stick figure.
+nlohmann::ordered_json urdf_parents(const std::string& urdf_path) {
+  std::ifstream in(urdf_path);
+  if (!in) throw InputError(urdf_path + ": cannot open URDF file");
+  std::stringstream text;
+  text << in.rdbuf();
+  SilentConsole silent;
+  console_bridge::useOutputHandler(&silent);
+  urdf::ModelInterfaceSharedPtr m;
+  try {
+    m = urdf::parseURDF(text.str());
+  } catch (const std::exception& e) {
+    console_bridge::restorePreviousOutputHandler();
+    throw InputError(urdf_path + ": invalid URDF: " + e.what());
+  }
+  console_bridge::restorePreviousOutputHandler();
+  if (!m) throw InputError(urdf_path + ": invalid URDF");
+  std::vector<urdf::LinkSharedPtr> links;
+  m->getLinks(links);
+  std::map<std::string, nlohmann::ordered_json> sorted;
+  for (const auto& l : links) {
+    const urdf::LinkSharedPtr p = l->getParent();
+    sorted[l->name] = p ? nlohmann::ordered_json(p->name) : nlohmann::ordered_json(nullptr);
+  }
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const auto& [k, v] : sorted) j[k] = v;
+  return j;
+}
+
+/// One row per sample: t, then each link frame origin's world position (m), in model.links order.
+void write_links_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path + ": cannot write");
+  out << "t";
+  for (const auto& l : model.links) out << "," << l.name << "_x," << l.name << "_y," << l.name << "_z";
+  out << "\n" << std::setprecision(10);
+  dynamics::Data data(model);
+  for (const auto& r : s) {
+    dynamics::forward_kinematics(model, data, r.q);
+    out << r.t;
+    for (int l = 0; l < static_cast<int>(model.links.size()); ++l) {
+      const Vector3 p_WoLo_W = dynamics::link_pose(model, data, l).p;
+      out << "," << p_WoLo_W.x() << "," << p_WoLo_W.y() << "," << p_WoLo_W.z();
+    }
+    out << "\n";
+  }
+}
+
+struct ExportOptions {
+  std::string db, case_key, csv, links;
+  double rate = 100.0;
+};
+
+void run_export(const ExportOptions& o) {
+  if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw InputError("--rate: must be a positive number of Hz");
+  if (o.csv.empty() && o.links.empty()) throw InputError("export: give --csv FILE and/or --links FILE");
+  store::Database db = store::Database::open(o.db, false);
+  const store::StoredCase sc = db.find_case(o.case_key);
+  const std::string name = o.db + ": case " + std::to_string(sc.id) + " (" + sc.hash.substr(0, 12) + ")";
+  if (!sc.trajectory) throw InputError(name + " is " + sc.status + ": it has no stored trajectory");
+  const problem::Case c = study::parse_case_text(sc.case_toml, name);
+  const Model model = solver::load_case_model(c);
+  if (model.joint_names != sc.trajectory->joints)
+    throw InputError(name + ": the joints of " + c.urdf + " differ from those the case was solved with");
+  problem::MotionProblem problem(c, model);
+  if (static_cast<int>(sc.trajectory->x.size()) != problem.num_variables())
+    throw InputError(name + ": " + std::to_string(sc.trajectory->x.size()) + " stored variables, the case has " +
+                     std::to_string(problem.num_variables()));
+  const std::vector<problem::TrajectorySample> samples = problem.sample(sc.trajectory->x.data(), o.rate);
+  if (!o.csv.empty()) {
+    write_trajectory_csv(o.csv, model, samples);
+    std::printf("wrote %s (%zu samples at %g Hz, tf %.4f s)\n", o.csv.c_str(), samples.size(), o.rate,
+                problem.tf(sc.trajectory->x.data()));
+  }
+  if (!o.links.empty()) {
+    write_links_csv(o.links, model, samples);
+    const std::string parents_path = o.links + ".parents.json";
+    std::ofstream out(parents_path);
+    if (!out) throw InputError(parents_path + ": cannot write");
+    out << urdf_parents(c.urdf).dump(1) << "\n";
+    std::printf("wrote %s (%zu links) and %s\n", o.links.c_str(), model.links.size(), parents_path.c_str());
+  }
+}
+
+}  // namespace
+
+void add_query_command(CLI::App& app) {
+  auto o = std::make_shared<QueryOptions>();
+  CLI::App* sub = app.add_subcommand("query", "Run SQL on a results database and print the rows");
+  sub->add_option("db", o->db, "results database (.sqlite)")->required();
+  sub->add_option("sql", o->sql, "SQL, e.g. \"SELECT hash, energy FROM case_results WHERE status = 'done'\"")->required();
+  sub->add_option("--format", o->format, "table, csv or json")
+      ->check(CLI::IsMember({"table", "csv", "json"}))
+      ->capture_default_str();
+  sub->callback([o] { run_query(*o); });
+}
+
+void add_show_command(CLI::App& app) {
+  auto db = std::make_shared<std::string>();
+  CLI::App* sub = app.add_subcommand("show", "Summarize a results database: each study, its cases and results");
+  sub->add_option("db", *db, "results database (.sqlite)")->required();
+  sub->callback([db] { run_show(*db); });
+}
+
+void add_export_command(CLI::App& app) {
+  auto o = std::make_shared<ExportOptions>();
+  CLI::App* sub = app.add_subcommand("export", "Resample a stored case's optimal motion to CSV");
+  sub->add_option("db", o->db, "results database (.sqlite)")->required();
+  sub->add_option("case", o->case_key, "case id, or at least 6 hex digits of its hash")->required();
+  sub->add_option("--csv", o->csv, "trajectory CSV (t, q_*, qd_*, qdd_*, u_*, base wrench, CoP)");
+  sub->add_option("--links", o->links,
+                  "CSV of every link origin's world position (t, <link>_x, _y, _z), plus FILE.parents.json");
+  sub->add_option("--rate", o->rate, "sample rate, Hz")->capture_default_str();
+  sub->callback([o] { run_export(*o); });
+}
+
+}  // namespace motopt::cli

@@ -1,0 +1,195 @@
+// motopt plan / run / worker: study expansion, the parallel sweep, the worker process.
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "cli/commands.hpp"
+#include "model/errors.hpp"
+#include "store/database.hpp"
+#include "study/runner.hpp"
+#include "study/study.hpp"
+
+namespace motopt::cli {
+namespace {
+
+std::string fields_text(const study::StudyCase& c) {
+  std::string s;
+  for (const auto& [k, v] : c.fields) s += (s.empty() ? "" : "  ") + k + "=" + v;
+  return s.empty() ? "(base case)" : s;
+}
+
+void run_plan(const std::string& file) {
+  const study::Study s = study::load_study(file);
+  std::set<std::string> unique;
+  for (const auto& c : s.cases) unique.insert(c.hash);
+  std::printf("study %s: %zu cases (%zu distinct)%s%s\n", s.name.c_str(), s.cases.size(), unique.size(),
+              s.description.empty() ? "" : " — ", s.description.c_str());
+  std::printf("%5s  %-12s  %-12s  %s\n", "#", "grid", "hash", "fields");
+  for (const auto& c : s.cases)
+    std::printf("%5d  %-12s  %-12s  %s\n", c.index, c.grid.c_str(), c.hash.substr(0, 12).c_str(), fields_text(c).c_str());
+}
+
+/// Keeps the database in step with the runner, and the rows for the summary table.
+class DatabaseSink : public study::ResultSink {
+ public:
+  explicit DatabaseSink(store::Database& db) : db_(db) {}
+  void started(const study::StudyCase& c) override { db_.mark_running(c.hash); }
+  void finished(const study::StudyCase& c, const solver::SolveResult& r, const std::string& warm_from, double wall) override {
+    const problem::Case pc = study::parse_case_text(c.case_toml, c.grid);
+    db_.record_result(c.hash, r, joints_for(pc), pc.npj, warm_from, wall);
+    rows_[c.index] = {c.grid, fields_text(c), r.status, r.energy, r.iterations, r.time_total};
+  }
+  void failed(const study::StudyCase& c, const std::string& reason, double wall) override {
+    db_.record_failure(c.hash, reason, wall);
+    rows_[c.index] = {c.grid, fields_text(c), "FAILED: " + reason, NAN, 0, wall};
+  }
+  void interrupted(const study::StudyCase& c) override { db_.mark_pending(c.hash); }
+  std::optional<solver::WarmStart> warm_start(const std::string& hash) override { return db_.warm_start(hash); }
+
+  struct Row {
+    std::string grid, fields, status;
+    double energy;
+    int iterations;
+    double time;
+  };
+  const std::map<int, Row>& rows() const { return rows_; }
+
+ private:
+  std::vector<std::string> joints_for(const problem::Case& c) {
+    auto it = joints_.find(c.urdf + "|" + c.support_link);
+    if (it == joints_.end()) it = joints_.emplace(c.urdf + "|" + c.support_link, solver::load_case_model(c).joint_names).first;
+    return it->second;
+  }
+  store::Database& db_;
+  std::map<int, Row> rows_;
+  std::map<std::string, std::vector<std::string>> joints_;
+};
+
+struct RunCommandOptions {
+  std::string study_file, db_path;
+  int jobs = 0, threads = 1;
+  double timeout = 900.0;
+  bool retry_failed = false, warm_start = false, quiet = false;
+};
+
+int run_run(const RunCommandOptions& o) {
+  const study::Study s = study::load_study(o.study_file);
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  const int jobs = o.jobs > 0 ? o.jobs : cores;
+  if (o.threads < 1) throw InputError("--threads: must be ≥ 1");
+  if (!(o.timeout >= 0) || !std::isfinite(o.timeout)) throw InputError("--timeout: must be a number of seconds ≥ 0");
+  int threads = o.threads;
+  if (jobs * threads > cores) {
+    threads = std::max(1, cores / jobs);
+    if (threads != o.threads)
+      std::fprintf(stderr, "motopt: note: %d jobs × %d threads exceed %d cores; using %d thread(s) per job\n", jobs,
+                   o.threads, cores, threads);
+  }
+  const std::string db_path = o.db_path.empty() ? "results/" + s.name + ".sqlite" : o.db_path;
+  if (const auto dir = std::filesystem::path(db_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+
+  // One runner per database: a second one would write the same cases.
+  const std::string lock_path = db_path + ".lock";
+  const int lock_fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR, 0644);
+  if (lock_fd < 0) throw InputError(lock_path + ": cannot create the runner lock file");
+  if (flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
+    throw InputError(db_path + ": another motopt run is writing this database (lock " + lock_path + ")");
+
+  store::Database db = store::Database::open(db_path, true);
+  const int64_t study_id = db.begin_study(s);
+  db.register_cases(study_id, s);
+  const int reset = db.reset_running();
+  if (reset > 0) std::fprintf(stderr, "motopt: %d case(s) left running by an earlier run are pending again\n", reset);
+
+  std::vector<int> todo;
+  std::vector<std::string> finished;
+  std::set<std::string> queued;
+  int skipped_done = 0, skipped_failed = 0;
+  for (const auto& c : s.cases) {
+    const std::string st = db.status(c.hash).value_or("pending");
+    if (st == "done") {
+      finished.push_back(c.hash);
+      ++skipped_done;
+    } else if (st == "failed" && !o.retry_failed) {
+      ++skipped_failed;
+    } else if (queued.insert(c.hash).second) {
+      todo.push_back(c.index);
+    }
+  }
+  std::fprintf(stderr, "motopt: study %s: %zu cases, %d already done, %d failed earlier%s, %zu to solve with %d job(s) → %s\n",
+               s.name.c_str(), s.cases.size(), skipped_done, skipped_failed,
+               skipped_failed && !o.retry_failed ? " (--retry-failed reruns them)" : "", todo.size(), jobs, db_path.c_str());
+
+  study::RunOptions ro;
+  ro.worker_executable = std::filesystem::read_symlink("/proc/self/exe").string();
+  ro.jobs = jobs;
+  ro.threads_per_job = threads;
+  ro.case_timeout = o.timeout;
+  ro.warm_start = o.warm_start;
+  ro.progress = !o.quiet;
+  DatabaseSink sink(db);
+  const study::RunSummary sum = study::run_cases(s, todo, finished, ro, sink);
+
+  std::printf("%5s  %-10s  %-44s  %-28s  %10s  %6s  %8s\n", "#", "grid", "fields", "status", "energy J", "iter", "time s");
+  int shown = 0;
+  for (const auto& [idx, r] : sink.rows()) {
+    if (++shown > 60) {
+      std::printf("  … %zu more (motopt query %s \"SELECT …\")\n", sink.rows().size() - 60, db_path.c_str());
+      break;
+    }
+    std::printf("%5d  %-10s  %-44s  %-28s  %10.4f  %6d  %8.2f\n", idx, r.grid.c_str(), r.fields.substr(0, 44).c_str(),
+                r.status.substr(0, 28).c_str(), r.energy, r.iterations, r.time);
+  }
+  std::printf("solved %d, failed %d, interrupted %d, already done %d, in %.1f s → %s\n", sum.done, sum.failed,
+              sum.interrupted, skipped_done, sum.wall, db_path.c_str());
+  close(lock_fd);
+  if (sum.stopped_by_signal) {
+    std::fprintf(stderr, "motopt: stopped by a signal; run the same command again to resume\n");
+    return 130;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_plan_command(CLI::App& app) {
+  auto file = std::make_shared<std::string>();
+  CLI::App* sub = app.add_subcommand("plan", "Expand a study file and print its cases without solving");
+  sub->add_option("study", *file, "STUDY.toml")->required();
+  sub->callback([file] { run_plan(*file); });
+}
+
+void add_run_command(CLI::App& app) {
+  auto o = std::make_shared<RunCommandOptions>();
+  CLI::App* sub = app.add_subcommand("run", "Solve every case of a study not yet done, in parallel, into SQLite");
+  sub->add_option("study", o->study_file, "STUDY.toml")->required();
+  sub->add_option("--jobs,-j", o->jobs, "worker processes (default: all cores)");
+  sub->add_option("--threads", o->threads, "OpenMP threads per solve (jobs × threads ≤ cores)")->capture_default_str();
+  sub->add_option("--db", o->db_path, "results database (default results/<study name>.sqlite)");
+  sub->add_option("--timeout", o->timeout, "wall-clock limit per case, s (0 = none)")->capture_default_str();
+  sub->add_flag("--retry-failed", o->retry_failed, "solve again the cases that failed before");
+  sub->add_flag("--warm-start", o->warm_start, "start each case from its nearest finished neighbour in the grid");
+  sub->add_flag("--quiet", o->quiet, "no progress line");
+  sub->callback([o] {
+    if (const int code = run_run(*o); code != 0) throw ExitCode{code};
+  });
+}
+
+void add_worker_command(CLI::App& app) {
+  CLI::App* sub = app.add_subcommand("worker", "(internal) solve one case read from stdin for `motopt run`");
+  sub->group("");  // hidden from --help
+  sub->callback([] {
+    if (const int code = study::worker_main(); code != 0) throw ExitCode{code};
+  });
+}
+
+}  // namespace motopt::cli

@@ -1,0 +1,893 @@
+#include "store/database.hpp"
+
+#include <unistd.h>
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+#include <toml++/toml.h>
+
+#include "model/errors.hpp"
+#include "motopt/version.hpp"
+
+namespace motopt::store {
+namespace {
+
+using problem::Family;
+constexpr int kFamilies = static_cast<int>(Family::kCount);
+// Shortest hash prefix `find_case` accepts: 16⁶ ≈ 1.7e7 values, unique in any realistic study.
+constexpr size_t kMinHashPrefix = 6;
+
+// The schema of version 1 (documented column by column in store/schema.md). The swept-field
+// columns of `cases` are added by register_cases.
+constexpr const char* kSchemaSql = R"sql(
+CREATE TABLE meta (
+  key   TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
+CREATE TABLE studies (
+  id             INTEGER PRIMARY KEY,
+  name           TEXT NOT NULL,
+  file           TEXT NOT NULL,
+  description    TEXT NOT NULL,
+  text           TEXT NOT NULL,
+  motopt_version TEXT NOT NULL,
+  git_commit     TEXT NOT NULL,
+  host           TEXT NOT NULL,
+  started_at     TEXT NOT NULL
+);
+CREATE TABLE cases (
+  id              INTEGER PRIMARY KEY,
+  hash            TEXT NOT NULL UNIQUE,
+  grid            TEXT NOT NULL,
+  study_index     INTEGER NOT NULL,
+  fields          TEXT NOT NULL,
+  case_toml       TEXT NOT NULL,
+  status          TEXT NOT NULL DEFAULT 'pending' CHECK (status IN ('pending', 'running', 'done', 'failed')),
+  reason          TEXT,
+  attempts        INTEGER NOT NULL DEFAULT 0,
+  warm_start_from TEXT,
+  started_at      TEXT,
+  finished_at     TEXT,
+  wall_time       REAL
+);
+CREATE INDEX cases_status ON cases(status);
+CREATE TABLE study_cases (
+  study_id    INTEGER NOT NULL REFERENCES studies(id),
+  case_id     INTEGER NOT NULL REFERENCES cases(id),
+  grid        TEXT NOT NULL,
+  study_index INTEGER NOT NULL,
+  fields      TEXT NOT NULL,
+  PRIMARY KEY (study_id, study_index)
+);
+CREATE INDEX study_cases_case ON study_cases(case_id);
+CREATE TABLE results (
+  case_id              INTEGER PRIMARY KEY REFERENCES cases(id),
+  ipopt_status         TEXT NOT NULL,
+  status_code          INTEGER NOT NULL,
+  optimal              INTEGER NOT NULL,
+  iterations           INTEGER NOT NULL,
+  energy               REAL,
+  objective            REAL,
+  tf                   REAL,
+  primal_infeasibility REAL,
+  dual_infeasibility   REAL,
+  violation_instants   REAL,
+  violation_dense      REAL,
+  violations_json      TEXT NOT NULL,
+  time_total           REAL,
+  time_ipopt           REAL,
+  time_evaluations     REAL,
+  evaluations          INTEGER,
+  n_variables          INTEGER,
+  n_constraints        INTEGER,
+  jacobian_nonzeros    INTEGER
+);
+CREATE TABLE iterations (
+  case_id     INTEGER NOT NULL REFERENCES cases(id),
+  iter        INTEGER NOT NULL,
+  restoration INTEGER NOT NULL,
+  objective   REAL,
+  inf_pr      REAL,
+  inf_du      REAL,
+  mu          REAL,
+  alpha_pr    REAL,
+  wall        REAL
+);
+CREATE INDEX iterations_case ON iterations(case_id);
+CREATE TABLE trajectories (
+  case_id INTEGER PRIMARY KEY REFERENCES cases(id),
+  joints  TEXT NOT NULL,
+  npj     INTEGER NOT NULL,
+  tf      REAL NOT NULL,
+  x       TEXT NOT NULL,
+  z_L     TEXT NOT NULL,
+  z_U     TEXT NOT NULL,
+  lambda  TEXT NOT NULL
+);
+CREATE VIEW case_results AS SELECT * FROM cases LEFT JOIN results ON results.case_id = cases.id;
+)sql";
+
+constexpr std::array<const char*, 7> kTables = {"meta",    "studies",    "cases",       "study_cases",
+                                               "results", "iterations", "trajectories"};
+// The columns of `cases` that are not swept fields (a swept field may not take these names).
+const std::set<std::string> kFixedCaseColumns = {
+    "id",     "hash",   "grid",     "study_index",     "fields",     "case_toml",   "status",
+    "reason", "attempts", "warm_start_from", "started_at", "finished_at", "wall_time"};
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+/// A column name as an SQL identifier: in double quotes, every '"' doubled.
+std::string quote_identifier(const std::string& name) {
+  std::string q = "\"";
+  for (char c : name) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+/// Turns a failed SQLite call into an exception. Lock and file-format errors are the user's
+/// (InputError naming the file), the rest are bugs or the system's.
+[[noreturn]] void fail(sqlite3* db, int rc, const std::string& path, const std::string& what) {
+  const std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+  switch (rc & 0xff) {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      throw InputError(path + ": database is locked by another process");
+    case SQLITE_NOTADB:
+    case SQLITE_CORRUPT:
+      throw InputError(path + ": not a motopt results database (" + msg + ")");
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM:
+    case SQLITE_READONLY:
+    case SQLITE_IOERR:
+    case SQLITE_FULL:
+    case SQLITE_AUTH:
+      throw InputError(path + ": " + what + ": " + msg);
+    default:
+      throw std::runtime_error(path + ": " + what + ": " + msg);
+  }
+}
+
+void check(sqlite3* db, int rc, const std::string& path, const std::string& what) {
+  if (rc != SQLITE_OK) fail(db, rc, path, what);
+}
+
+void exec(sqlite3* db, const std::string& sql, const std::string& path) {
+  check(db, sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), path, sql.substr(0, sql.find('\n')));
+}
+
+/// A prepared statement; every bind and step is checked.
+class Statement {
+ public:
+  Statement(sqlite3* db, const std::string& sql, const std::string& path) : db_(db), path_(path), sql_(sql) {
+    check(db, sqlite3_prepare_v2(db, sql.c_str(), static_cast<int>(sql.size()), &s_, nullptr), path, "prepare");
+  }
+  ~Statement() { sqlite3_finalize(s_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& bind(int i, int64_t v) { return checked(sqlite3_bind_int64(s_, i, v)); }
+  Statement& bind(int i, int v) { return bind(i, static_cast<int64_t>(v)); }
+  Statement& bind(int i, bool v) { return bind(i, static_cast<int64_t>(v ? 1 : 0)); }
+  /// NaN is stored as NULL (SQLite has no NaN).
+  Statement& bind(int i, double v) { return checked(std::isnan(v) ? sqlite3_bind_null(s_, i) : sqlite3_bind_double(s_, i, v)); }
+  Statement& bind(int i, const std::string& v) {
+    return checked(sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+  }
+  Statement& bind(int i, const char* v) { return bind(i, std::string(v)); }
+  Statement& bind_null(int i) { return checked(sqlite3_bind_null(s_, i)); }
+  /// An empty string as NULL.
+  Statement& bind_or_null(int i, const std::string& v) { return v.empty() ? bind_null(i) : bind(i, v); }
+
+  /// True when a row is ready, false when the statement is done.
+  bool step() {
+    const int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    fail(db_, rc, path_, "step '" + sql_.substr(0, 60) + "'");
+  }
+  void run() {
+    while (step()) {
+    }
+  }
+  void reset() {
+    sqlite3_reset(s_);
+    check(db_, sqlite3_clear_bindings(s_), path_, "clear bindings");
+  }
+
+  bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
+  int64_t integer(int c) const { return sqlite3_column_int64(s_, c); }
+  /// NULL as NaN.
+  double real(int c) const { return is_null(c) ? std::numeric_limits<double>::quiet_NaN() : sqlite3_column_double(s_, c); }
+  std::string text(int c) const {
+    const auto* p = sqlite3_column_text(s_, c);
+    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(s_, c))) : std::string();
+  }
+  sqlite3_stmt* handle() const { return s_; }
+
+ private:
+  Statement& checked(int rc) {
+    check(db_, rc, path_, "bind");
+    return *this;
+  }
+  sqlite3* db_;
+  const std::string& path_;
+  std::string sql_;
+  sqlite3_stmt* s_ = nullptr;
+};
+
+/// BEGIN IMMEDIATE (the write lock at once; a plain BEGIN for a read-only transaction) … COMMIT;
+/// rolled back when left by an exception.
+class Transaction {
+ public:
+  Transaction(sqlite3* db, const std::string& path, bool write = true) : db_(db), path_(path) {
+    exec(db, write ? "BEGIN IMMEDIATE" : "BEGIN", path);
+  }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  void commit() {
+    exec(db_, "COMMIT", path_);
+    done_ = true;
+  }
+
+ private:
+  sqlite3* db_;
+  const std::string& path_;
+  bool done_ = false;
+};
+
+/// ISO-8601 UTC with milliseconds, e.g. 2024-05-01T12:34:56.789Z.
+std::string now_utc() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[40];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  char out[48];
+  std::snprintf(out, sizeof out, "%s.%03dZ", buf, static_cast<int>(ms));
+  return out;
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+/// A swept field's value as SQLite stores it: numbers as INTEGER/REAL, booleans as 0/1, strings as
+/// TEXT, anything else (arrays, tables, dates) as its TOML text.
+struct SqlValue {
+  ValueType type = ValueType::kNull;
+  int64_t i = 0;
+  double d = 0;
+  std::string s;
+};
+
+SqlValue value_of_node(const toml::node& n) {
+  SqlValue v;
+  if (const auto* x = n.as_integer()) {
+    v.type = ValueType::kInteger, v.i = x->get();
+  } else if (const auto* x = n.as_floating_point()) {
+    v.type = ValueType::kReal, v.d = x->get();
+  } else if (const auto* x = n.as_boolean()) {
+    v.type = ValueType::kInteger, v.i = x->get() ? 1 : 0;
+  } else if (const auto* x = n.as_string()) {
+    v.type = ValueType::kText, v.s = x->get();
+  } else {
+    std::ostringstream s;
+    n.visit([&](const auto& node) { s << node; });
+    v.type = ValueType::kText, v.s = s.str();
+  }
+  return v;
+}
+
+/// StudyCase::fields holds TOML text ("0.5", "9", "\"name\""): parse it as TOML; text that does not
+/// parse is kept as it is.
+SqlValue value_of_toml_text(const std::string& text) {
+  try {
+    const toml::table t = toml::parse("v = " + text);
+    if (const toml::node* n = t.get("v")) return value_of_node(*n);
+  } catch (const toml::parse_error&) {
+  }
+  SqlValue v;
+  v.type = ValueType::kText, v.s = text;
+  return v;
+}
+
+/// JSON has no NaN or infinity: non-finite numbers are written as null.
+nlohmann::ordered_json num(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); }
+
+nlohmann::ordered_json json_of(const SqlValue& v) {
+  switch (v.type) {
+    case ValueType::kInteger: return v.i;
+    case ValueType::kReal: return num(v.d);
+    case ValueType::kText: return v.s;
+    default: return nullptr;
+  }
+}
+
+void bind_value(Statement& st, int i, const SqlValue& v) {
+  switch (v.type) {
+    case ValueType::kInteger: st.bind(i, v.i); break;
+    case ValueType::kReal: st.bind(i, v.d); break;
+    case ValueType::kText: st.bind(i, v.s); break;
+    default: st.bind_null(i); break;
+  }
+}
+
+/// The case's value of a dotted path, from its resolved TOML (null when the text is not TOML or
+/// has no such key).
+SqlValue value_at_path(const std::optional<toml::table>& doc, const std::string& path) {
+  if (!doc) return {};
+  const toml::node_view<const toml::node> n = doc->at_path(path);
+  return n ? value_of_node(*n.node()) : SqlValue{};
+}
+
+std::optional<toml::table> parse_or_null(const std::string& text) {
+  try {
+    return toml::parse(text);
+  } catch (const toml::parse_error&) {
+    return std::nullopt;
+  }
+}
+
+std::string json_array(const std::vector<double>& v) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (double x : v) a.push_back(num(x));
+  return a.dump();
+}
+
+/// Inverse of json_array (null as NaN). Throws std::runtime_error naming the column.
+std::vector<double> doubles_of_json(const std::string& text, const std::string& what) {
+  try {
+    const nlohmann::json a = nlohmann::json::parse(text);
+    std::vector<double> v;
+    v.reserve(a.size());
+    for (const auto& x : a) v.push_back(x.is_null() ? std::numeric_limits<double>::quiet_NaN() : x.get<double>());
+    return v;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(what + ": not a JSON array of numbers: " + e.what());
+  }
+}
+
+/// The shortest decimal text that reads back to the same double.
+std::string shortest(double d) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, d);
+  return std::string(buf, r.ptr);
+}
+
+Stats stats_of(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
+  Stats s;
+  s.count = static_cast<int>(v.size());
+  if (v.empty()) {
+    s.min = s.median = s.max = std::numeric_limits<double>::quiet_NaN();
+    return s;
+  }
+  std::sort(v.begin(), v.end());
+  s.min = v.front(), s.max = v.back();
+  const size_t h = v.size() / 2;
+  s.median = v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+  return s;
+}
+
+int64_t case_id(sqlite3* db, const std::string& path, const std::string& hash) {
+  Statement st(db, "SELECT id FROM cases WHERE hash = ?1", path);
+  st.bind(1, hash);
+  if (!st.step()) throw std::logic_error(path + ": no case with hash " + hash);
+  return st.integer(0);
+}
+
+/// Checks that an existing database is a motopt database of our schema version.
+void check_motopt_database(sqlite3* db, const std::string& path) {
+  std::set<std::string> tables;
+  {
+    Statement st(db, "SELECT name FROM sqlite_master WHERE type = 'table'", path);
+    while (st.step()) tables.insert(st.text(0));
+  }
+  const std::string bad = path + ": not a motopt results database";
+  if (!tables.count("meta")) throw InputError(bad + " (no meta table)");
+  std::map<std::string, std::string> meta;
+  {
+    sqlite3_stmt* raw = nullptr;
+    const char* sql = "SELECT key, value FROM meta";
+    if (sqlite3_prepare_v2(db, sql, -1, &raw, nullptr) != SQLITE_OK) {
+      sqlite3_finalize(raw);
+      throw InputError(bad + " (its meta table has no key/value columns)");
+    }
+    sqlite3_finalize(raw);
+    Statement st(db, sql, path);
+    while (st.step()) meta[st.text(0)] = st.text(1);
+  }
+  if (meta["application"] != kApplication)
+    throw InputError(bad + (meta.count("application") ? " (application '" + meta["application"] + "')" : " (no application in meta)"));
+  const std::string& v = meta["schema_version"];
+  if (v != std::to_string(kSchemaVersion))
+    throw InputError(path + ": schema version " + (v.empty() ? "missing" : v) + ", this motopt reads " +
+                     std::to_string(kSchemaVersion));
+  for (const char* t : kTables)
+    if (!tables.count(t)) throw InputError(bad + " (table '" + std::string(t) + "' is missing)");
+}
+
+void create_schema(sqlite3* db, const std::string& path) {
+  exec(db, kSchemaSql, path);
+  Statement st(db, "INSERT INTO meta (key, value) VALUES (?1, ?2)", path);
+  st.bind(1, "application").bind(2, kApplication).run();
+  st.reset();
+  st.bind(1, "schema_version").bind(2, std::to_string(kSchemaVersion)).run();
+}
+
+}  // namespace
+
+Database Database::open(const std::string& path, bool create) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!create && !fs::exists(path, ec)) throw InputError(path + ": no such results database");
+  if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory, not a results database");
+  sqlite3* raw = nullptr;
+  const int flags = SQLITE_OPEN_READWRITE | (create ? SQLITE_OPEN_CREATE : 0);
+  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags, nullptr);
+  Database db(raw, path);  // closes the handle if anything below throws
+  if (rc != SQLITE_OK) fail(raw, rc, path, "cannot open");
+  sqlite3_extended_result_codes(raw, 1);
+  check(raw, sqlite3_busy_timeout(raw, kBusyTimeoutMs), path, "busy timeout");
+  exec(raw, "PRAGMA foreign_keys = ON", path);
+  const bool writable = sqlite3_db_readonly(raw, "main") == 0;
+  if (!writable && create) throw InputError(path + ": cannot write the results database (read-only)");
+  {
+    // Under the write lock: nobody creates the tables between our check and our creation, and a
+    // database another process holds is reported now rather than at the first result. A read-only
+    // file can still be read (query, show, export).
+    Transaction tx(raw, path, writable);
+    int objects = 0;
+    {
+      Statement st(raw, "SELECT count(*) FROM sqlite_master", path);
+      if (st.step()) objects = static_cast<int>(st.integer(0));
+    }
+    if (objects == 0) {
+      if (!create) throw InputError(path + ": not a motopt results database (empty file)");
+      create_schema(raw, path);
+    } else {
+      check_motopt_database(raw, path);
+    }
+    tx.commit();
+  }
+  if (writable) {
+    Statement st(raw, "PRAGMA journal_mode = WAL", path);
+    if (!st.step() || lower(st.text(0)) != "wal")
+      throw InputError(path + ": cannot switch the database to WAL journal mode");
+  }
+  return db;
+}
+
+Database::~Database() {
+  if (db_) sqlite3_close_v2(db_);
+}
+
+Database::Database(Database&& o) noexcept : db_(o.db_), path_(std::move(o.path_)) { o.db_ = nullptr; }
+
+Database& Database::operator=(Database&& o) noexcept {
+  if (this != &o) {
+    if (db_) sqlite3_close_v2(db_);
+    db_ = o.db_;
+    path_ = std::move(o.path_);
+    o.db_ = nullptr;
+  }
+  return *this;
+}
+
+int64_t Database::begin_study(const study::Study& s) {
+  Statement st(db_,
+               "INSERT INTO studies (name, file, description, text, motopt_version, git_commit, host, started_at) "
+               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+               path_);
+  st.bind(1, s.name).bind(2, s.file).bind(3, s.description).bind(4, s.text).bind(5, kVersion).bind(6, kGitCommit);
+  st.bind(7, host_name()).bind(8, now_utc()).run();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+void Database::ensure_swept_columns(const study::Study& s) {
+  std::map<std::string, std::string> existing;  // lower-case name → name
+  {
+    Statement st(db_, "PRAGMA table_info(cases)", path_);
+    while (st.step()) existing[lower(st.text(1))] = st.text(1);
+  }
+  for (const auto& field : s.swept_fields) {
+    if (field.empty() || field.find('\0') != std::string::npos)
+      throw InputError(s.file + ": swept field '" + field + "': not a usable column name");
+    if (kFixedCaseColumns.count(lower(field)))
+      throw InputError(s.file + ": swept field '" + field + "' has the name of a column of table cases");
+    const auto it = existing.find(lower(field));
+    if (it != existing.end()) {
+      if (it->second != field)
+        throw InputError(s.file + ": swept field '" + field + "' differs only in case from column '" + it->second +
+                         "' (SQLite column names ignore case)");
+      continue;
+    }
+    // No type: values keep the storage class they are bound with (INTEGER, REAL or TEXT).
+    exec(db_, "ALTER TABLE cases ADD COLUMN " + quote_identifier(field), path_);
+    existing[lower(field)] = field;
+    // Cases stored before hold the field too (its base value): fill it from their resolved TOML.
+    std::vector<std::pair<int64_t, SqlValue>> fill;
+    {
+      Statement st(db_, "SELECT id, case_toml FROM cases", path_);
+      while (st.step()) {
+        SqlValue v = value_at_path(parse_or_null(st.text(1)), field);
+        if (v.type != ValueType::kNull) fill.emplace_back(st.integer(0), std::move(v));
+      }
+    }
+    Statement up(db_, "UPDATE cases SET " + quote_identifier(field) + " = ?1 WHERE id = ?2", path_);
+    for (const auto& [id, v] : fill) {
+      bind_value(up, 1, v);
+      up.bind(2, id).run();
+      up.reset();
+    }
+  }
+}
+
+void Database::register_cases(int64_t study_id, const study::Study& s) {
+  Transaction tx(db_, path_);
+  ensure_swept_columns(s);
+  Statement insert(db_,
+                   "INSERT INTO cases (hash, grid, study_index, fields, case_toml) VALUES (?1, ?2, ?3, ?4, ?5) "
+                   "ON CONFLICT (hash) DO NOTHING",
+                   path_);
+  Statement link(db_,
+                 "INSERT INTO study_cases (study_id, case_id, grid, study_index, fields) VALUES (?1, ?2, ?3, ?4, ?5) "
+                 "ON CONFLICT DO NOTHING",
+                 path_);
+  std::string set_sql;
+  for (size_t k = 0; k < s.swept_fields.size(); ++k) {
+    const std::string col = quote_identifier(s.swept_fields[k]);
+    const std::string p = "?" + std::to_string(k + 1);
+    set_sql += (k ? ", " : "") + col + " = coalesce(" + p + ", " + col + ")";
+  }
+  const int id_param = static_cast<int>(s.swept_fields.size()) + 1;
+  std::optional<Statement> update;
+  if (!s.swept_fields.empty())
+    update.emplace(db_, "UPDATE cases SET " + set_sql + " WHERE id = ?" + std::to_string(id_param), path_);
+
+  for (const auto& c : s.cases) {
+    std::map<std::string, SqlValue> values;
+    nlohmann::ordered_json fields = nlohmann::ordered_json::object();
+    for (const auto& [k, text] : c.fields) {
+      values[k] = value_of_toml_text(text);
+      fields[k] = json_of(values[k]);
+    }
+    const std::string fields_json = fields.dump();
+    insert.bind(1, c.hash).bind(2, c.grid).bind(3, c.index).bind(4, fields_json).bind(5, c.case_toml).run();
+    insert.reset();
+    const int64_t id = case_id(db_, path_, c.hash);
+    link.bind(1, study_id).bind(2, id).bind(3, c.grid).bind(4, c.index).bind(5, fields_json).run();
+    link.reset();
+    if (update) {
+      // Fields the case's grid does not sweep hold the case's (base) value of that field.
+      const std::optional<toml::table> doc = parse_or_null(c.case_toml);
+      for (size_t k = 0; k < s.swept_fields.size(); ++k) {
+        const auto it = values.find(s.swept_fields[k]);
+        bind_value(*update, static_cast<int>(k) + 1, it != values.end() ? it->second : value_at_path(doc, s.swept_fields[k]));
+      }
+      update->bind(id_param, id).run();
+      update->reset();
+    }
+  }
+  tx.commit();
+}
+
+int Database::reset_running() {
+  Statement st(db_, "UPDATE cases SET status = 'pending' WHERE status = 'running'", path_);
+  st.run();
+  return sqlite3_changes(db_);
+}
+
+std::optional<std::string> Database::status(const std::string& hash) {
+  Statement st(db_, "SELECT status FROM cases WHERE hash = ?1", path_);
+  st.bind(1, hash);
+  if (!st.step()) return std::nullopt;
+  return st.text(0);
+}
+
+void Database::mark_running(const std::string& hash) {
+  Statement st(db_,
+               "UPDATE cases SET status = 'running', attempts = attempts + 1, started_at = ?2, finished_at = NULL "
+               "WHERE hash = ?1",
+               path_);
+  st.bind(1, hash).bind(2, now_utc()).run();
+  if (sqlite3_changes(db_) == 0) throw std::logic_error(path_ + ": mark_running: no case with hash " + hash);
+}
+
+void Database::mark_pending(const std::string& hash) {
+  Statement st(db_, "UPDATE cases SET status = 'pending' WHERE hash = ?1", path_);
+  st.bind(1, hash).run();
+  if (sqlite3_changes(db_) == 0) throw std::logic_error(path_ + ": mark_pending: no case with hash " + hash);
+}
+
+void Database::record_result(const std::string& hash, const solver::SolveResult& r, const std::vector<std::string>& joints,
+                             int npj, const std::string& warm_start_from, double wall_seconds) {
+  Transaction tx(db_, path_);
+  const int64_t id = case_id(db_, path_, hash);
+  for (const char* table : {"results", "iterations", "trajectories"}) {
+    Statement del(db_, std::string("DELETE FROM ") + table + " WHERE case_id = ?1", path_);
+    del.bind(1, id).run();
+  }
+
+  double worst_instants = 0.0, worst_dense = 0.0;
+  nlohmann::ordered_json by_family = nlohmann::ordered_json::object();
+  for (int f = 0; f < kFamilies; ++f) {
+    if (!r.violations.present[f]) continue;
+    const double vi = r.violations.at_instants[f], vd = r.violations.dense[f];
+    worst_instants = std::max(worst_instants, vi);
+    worst_dense = std::max(worst_dense, vd);
+    by_family[problem::family_name(static_cast<Family>(f))] = {{"at_instants", num(vi)}, {"dense", num(vd)}};
+  }
+  {
+    Statement st(db_,
+                 "INSERT INTO results (case_id, ipopt_status, status_code, optimal, iterations, energy, objective, tf, "
+                 "primal_infeasibility, dual_infeasibility, violation_instants, violation_dense, violations_json, "
+                 "time_total, time_ipopt, time_evaluations, evaluations, n_variables, n_constraints, jacobian_nonzeros) "
+                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20)",
+                 path_);
+    st.bind(1, id).bind(2, r.status).bind(3, r.status_code).bind(4, r.optimal).bind(5, r.iterations);
+    st.bind(6, r.energy).bind(7, r.objective).bind(8, r.tf).bind(9, r.primal_infeasibility).bind(10, r.dual_infeasibility);
+    st.bind(11, worst_instants).bind(12, worst_dense).bind(13, by_family.dump());
+    st.bind(14, r.time_total).bind(15, r.time_ipopt).bind(16, r.time_evaluations).bind(17, r.evaluations);
+    st.bind(18, r.n).bind(19, r.m).bind(20, r.nnz_jacobian).run();
+  }
+  {
+    Statement st(db_,
+                 "INSERT INTO iterations (case_id, iter, restoration, objective, inf_pr, inf_du, mu, alpha_pr, wall) "
+                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+                 path_);
+    for (const auto& it : r.log) {
+      st.bind(1, id).bind(2, it.iter).bind(3, it.restoration).bind(4, it.objective).bind(5, it.inf_pr);
+      st.bind(6, it.inf_du).bind(7, it.mu).bind(8, it.alpha_pr).bind(9, it.wall).run();
+      st.reset();
+    }
+  }
+  {
+    Statement st(db_,
+                 "INSERT INTO trajectories (case_id, joints, npj, tf, x, z_L, z_U, lambda) "
+                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                 path_);
+    st.bind(1, id).bind(2, nlohmann::json(joints).dump()).bind(3, npj).bind(4, r.tf).bind(5, json_array(r.x));
+    st.bind(6, json_array(r.z_L)).bind(7, json_array(r.z_U)).bind(8, json_array(r.lambda)).run();
+  }
+  {
+    Statement st(db_,
+                 "UPDATE cases SET status = 'done', reason = NULL, warm_start_from = ?2, finished_at = ?3, wall_time = ?4 "
+                 "WHERE id = ?1",
+                 path_);
+    st.bind(1, id).bind_or_null(2, warm_start_from).bind(3, now_utc()).bind(4, wall_seconds).run();
+  }
+  tx.commit();
+}
+
+void Database::record_failure(const std::string& hash, const std::string& reason, double wall_seconds) {
+  Transaction tx(db_, path_);
+  const int64_t id = case_id(db_, path_, hash);
+  for (const char* table : {"results", "iterations", "trajectories"}) {
+    Statement del(db_, std::string("DELETE FROM ") + table + " WHERE case_id = ?1", path_);
+    del.bind(1, id).run();
+  }
+  Statement st(db_,
+               "UPDATE cases SET status = 'failed', reason = ?2, warm_start_from = NULL, finished_at = ?3, wall_time = ?4 "
+               "WHERE id = ?1",
+               path_);
+  st.bind(1, id).bind(2, reason).bind(3, now_utc()).bind(4, wall_seconds).run();
+  tx.commit();
+}
+
+std::optional<solver::WarmStart> Database::warm_start(const std::string& hash) {
+  Statement st(db_,
+               "SELECT t.x, t.z_L, t.z_U, t.lambda FROM trajectories t JOIN cases c ON c.id = t.case_id "
+               "WHERE c.hash = ?1 AND c.status = 'done'",
+               path_);
+  st.bind(1, hash);
+  if (!st.step()) return std::nullopt;
+  const std::string where = path_ + ": case " + hash + ": trajectories.";
+  solver::WarmStart w;
+  w.x = doubles_of_json(st.text(0), where + "x");
+  w.z_L = doubles_of_json(st.text(1), where + "z_L");
+  w.z_U = doubles_of_json(st.text(2), where + "z_U");
+  w.lambda = doubles_of_json(st.text(3), where + "lambda");
+  return w;
+}
+
+QueryTable Database::query(const std::string& sql) {
+  QueryTable table;
+  const char* next = sql.c_str();
+  const char* end = next + sql.size();
+  bool any = false;
+  while (next < end) {
+    sqlite3_stmt* raw = nullptr;
+    const char* tail = nullptr;
+    const int rc = sqlite3_prepare_v2(db_, next, static_cast<int>(end - next), &raw, &tail);
+    if (rc != SQLITE_OK) {
+      const std::string msg = sqlite3_errmsg(db_);
+      sqlite3_finalize(raw);
+      if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED) fail(db_, rc, path_, "query");
+      throw InputError(path_ + ": SQL error: " + msg);
+    }
+    next = tail;
+    if (!raw) continue;  // whitespace or a comment
+    any = true;
+    std::unique_ptr<sqlite3_stmt, int (*)(sqlite3_stmt*)> s(raw, sqlite3_finalize);
+    const int ncol = sqlite3_column_count(raw);
+    QueryTable t;
+    for (int c = 0; c < ncol; ++c) t.columns.emplace_back(sqlite3_column_name(raw, c));
+    for (;;) {
+      const int step = sqlite3_step(raw);
+      if (step == SQLITE_DONE) break;
+      if (step != SQLITE_ROW) {
+        if ((step & 0xff) == SQLITE_BUSY || (step & 0xff) == SQLITE_LOCKED || (step & 0xff) == SQLITE_CORRUPT)
+          fail(db_, step, path_, "query");
+        throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
+      }
+      std::vector<std::optional<std::string>> row;
+      std::vector<ValueType> types;
+      for (int c = 0; c < ncol; ++c) {
+        switch (sqlite3_column_type(raw, c)) {
+          case SQLITE_NULL:
+            row.emplace_back(std::nullopt), types.push_back(ValueType::kNull);
+            break;
+          case SQLITE_INTEGER:
+            row.emplace_back(std::to_string(sqlite3_column_int64(raw, c))), types.push_back(ValueType::kInteger);
+            break;
+          case SQLITE_FLOAT:
+            row.emplace_back(shortest(sqlite3_column_double(raw, c))), types.push_back(ValueType::kReal);
+            break;
+          case SQLITE_BLOB: {
+            const auto* p = static_cast<const unsigned char*>(sqlite3_column_blob(raw, c));
+            const int n = sqlite3_column_bytes(raw, c);
+            std::string hex = "x'";
+            char b[3];
+            for (int k = 0; k < n; ++k) std::snprintf(b, sizeof b, "%02x", p[k]), hex += b;
+            row.emplace_back(hex + "'"), types.push_back(ValueType::kBlob);
+            break;
+          }
+          default: {
+            const auto* p = sqlite3_column_text(raw, c);
+            row.emplace_back(std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(raw, c))));
+            types.push_back(ValueType::kText);
+          }
+        }
+      }
+      t.rows.push_back(std::move(row));
+      t.types.push_back(std::move(types));
+    }
+    // The last statement that returns columns gives the table (a trailing COMMIT does not erase it).
+    if (ncol > 0 || table.columns.empty()) table = std::move(t);
+  }
+  if (!any) throw InputError(path_ + ": SQL error: empty statement");
+  return table;
+}
+
+std::vector<StudySummary> Database::study_summaries() {
+  std::vector<StudySummary> out;
+  {
+    Statement st(db_,
+                 "SELECT id, name, file, description, started_at, motopt_version, git_commit, host FROM studies ORDER BY id",
+                 path_);
+    while (st.step()) {
+      StudySummary s;
+      s.id = st.integer(0);
+      s.name = st.text(1), s.file = st.text(2), s.description = st.text(3), s.started_at = st.text(4);
+      s.motopt_version = st.text(5), s.git_commit = st.text(6), s.host = st.text(7);
+      out.push_back(std::move(s));
+    }
+  }
+  Statement by_status(db_,
+                      "SELECT c.status, count(DISTINCT c.id) FROM study_cases sc JOIN cases c ON c.id = sc.case_id "
+                      "WHERE sc.study_id = ?1 GROUP BY c.status",
+                      path_);
+  Statement by_grid(db_,
+                    "SELECT grid, count(*) FROM study_cases WHERE study_id = ?1 GROUP BY grid ORDER BY min(study_index)",
+                    path_);
+  Statement done(db_,
+                 "SELECT r.optimal, r.energy, r.iterations, r.time_total FROM results r JOIN cases c ON c.id = r.case_id "
+                 "WHERE c.status = 'done' AND c.id IN (SELECT case_id FROM study_cases WHERE study_id = ?1)",
+                 path_);
+  for (auto& s : out) {
+    by_status.bind(1, s.id);
+    while (by_status.step()) {
+      s.by_status[by_status.text(0)] = static_cast<int>(by_status.integer(1));
+      s.cases += static_cast<int>(by_status.integer(1));
+    }
+    by_status.reset();
+    by_grid.bind(1, s.id);
+    while (by_grid.step()) s.grids.emplace_back(by_grid.text(0), static_cast<int>(by_grid.integer(1)));
+    by_grid.reset();
+    std::vector<double> energy, iterations, time;
+    done.bind(1, s.id);
+    while (done.step()) {
+      s.optimal += done.integer(0) != 0 ? 1 : 0;
+      energy.push_back(done.real(1));
+      iterations.push_back(done.real(2));
+      time.push_back(done.real(3));
+    }
+    done.reset();
+    s.energy = stats_of(energy);
+    s.iterations = stats_of(iterations);
+    s.time_total = stats_of(time);
+  }
+  return out;
+}
+
+StoredCase Database::find_case(const std::string& key) {
+  const bool digits = !key.empty() && std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isdigit(c); });
+  const bool hex = !key.empty() && std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isxdigit(c); });
+  const bool prefix = hex && key.size() >= kMinHashPrefix;
+  if (!digits && !prefix)
+    throw InputError(path_ + ": case '" + key + "': expected a case id or at least " + std::to_string(kMinHashPrefix) +
+                     " hex digits of its hash");
+  std::vector<int64_t> ids;
+  if (digits) {
+    Statement st(db_, "SELECT id FROM cases WHERE id = ?1", path_);
+    int64_t id = 0;
+    const auto r = std::from_chars(key.data(), key.data() + key.size(), id);
+    if (r.ec == std::errc()) {
+      st.bind(1, id);
+      if (st.step()) ids.push_back(st.integer(0));
+    }
+  }
+  if (prefix) {
+    const std::string p = lower(key);
+    Statement st(db_, "SELECT id FROM cases WHERE substr(hash, 1, length(?1)) = ?1 ORDER BY id LIMIT 6", path_);
+    st.bind(1, p);
+    while (st.step())
+      if (std::find(ids.begin(), ids.end(), st.integer(0)) == ids.end()) ids.push_back(st.integer(0));
+  }
+  if (ids.empty()) throw InputError(path_ + ": no case with id or hash prefix '" + key + "'");
+  if (ids.size() > 1) {
+    std::string list;
+    for (size_t k = 0; k < ids.size() && k < 5; ++k) list += (k ? ", " : "") + std::to_string(ids[k]);
+    throw InputError(path_ + ": case '" + key + "' is ambiguous: it matches cases " + list +
+                     (ids.size() > 5 ? ", …" : "") + " (give more hash digits or the id)");
+  }
+  StoredCase c;
+  {
+    Statement st(db_, "SELECT id, hash, grid, status, case_toml FROM cases WHERE id = ?1", path_);
+    st.bind(1, ids.front());
+    if (!st.step()) throw std::logic_error(path_ + ": case vanished during find_case");
+    c.id = st.integer(0), c.hash = st.text(1), c.grid = st.text(2), c.status = st.text(3), c.case_toml = st.text(4);
+  }
+  Statement st(db_, "SELECT joints, npj, tf, x FROM trajectories WHERE case_id = ?1", path_);
+  st.bind(1, c.id);
+  if (st.step()) {
+    StoredCase::Trajectory t;
+    const std::string where = path_ + ": case " + std::to_string(c.id) + ": trajectories.";
+    try {
+      t.joints = nlohmann::json::parse(st.text(0)).get<std::vector<std::string>>();
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(where + "joints: not a JSON array of names: " + e.what());
+    }
+    t.npj = static_cast<int>(st.integer(1));
+    t.tf = st.real(2);
+    t.x = doubles_of_json(st.text(3), where + "x");
+    c.trajectory = std::move(t);
+  }
+  return c;
+}
+
+}  // namespace motopt::store

@@ -1,0 +1,123 @@
+#pragma once
+// The results database (SQLite): one writer (the study runner), WAL, one transaction per finished
+// case, a schema version. See store/schema.md for the tables.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "solver/solve.hpp"
+#include "study/study.hpp"
+
+struct sqlite3;
+
+namespace motopt::store {
+
+inline constexpr int kSchemaVersion = 1;
+/// meta.application of a motopt results database.
+inline constexpr const char* kApplication = "motopt";
+/// How long a statement waits for another connection's lock before giving up, ms.
+inline constexpr int kBusyTimeoutMs = 5000;
+
+/// SQLite's storage class of a query value.
+enum class ValueType { kNull, kInteger, kReal, kText, kBlob };
+
+/// A table of query results, every value as text (NULL as std::nullopt). REALs are printed in the
+/// shortest form that reads back to the same double; BLOBs as x'hex'.
+struct QueryTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::optional<std::string>>> rows;
+  std::vector<std::vector<ValueType>> types;  // same shape as rows
+};
+
+/// Minimum, median and maximum of a set of values (count 0: the others are NaN).
+struct Stats {
+  int count = 0;
+  double min = 0, median = 0, max = 0;
+};
+
+/// What `motopt show` prints about one study run.
+struct StudySummary {
+  int64_t id = 0;
+  std::string name, file, description, started_at, motopt_version, git_commit, host;
+  int cases = 0;                                   // distinct cases linked to the study
+  std::map<std::string, int> by_status;            // status → distinct cases
+  std::vector<std::pair<std::string, int>> grids;  // grid → cases, in study order
+  int optimal = 0;                                 // done cases whose result is optimal
+  Stats energy;                                    // J, done cases with an energy
+  Stats iterations, time_total;                    // -, s; done cases
+};
+
+/// A stored case as `motopt export` needs it.
+struct StoredCase {
+  int64_t id = 0;
+  std::string hash, grid, status, case_toml;
+  /// The optimal trajectory, for a done case.
+  struct Trajectory {
+    std::vector<std::string> joints;  // model order when it was solved
+    int npj = 0;
+    double tf = 0;                    // s
+    std::vector<double> x;            // the optimal variables (MotionProblem layout)
+  };
+  std::optional<Trajectory> trajectory;
+};
+
+class Database {
+ public:
+  /// Opens (creating it when `create`) a motopt database. Throws InputError naming the file for a
+  /// file that is not SQLite or is corrupt, a database of another application or schema version,
+  /// or one locked by another process (after a 5 s busy timeout). Tables are only ever created in
+  /// a new or empty file: a foreign database is never modified.
+  static Database open(const std::string& path, bool create);
+  ~Database();
+  Database(Database&&) noexcept;
+  Database& operator=(Database&&) noexcept;
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+
+  const std::string& path() const { return path_; }
+
+  /// Records a run of a study (file text, motopt version, git commit, host, start time); returns its id.
+  int64_t begin_study(const study::Study& s);
+  /// Registers the study's cases (idempotent by hash; a case already present keeps its status and
+  /// results), adds a column per swept field to `cases`, and links the cases to the study.
+  /// Throws InputError when a swept field's name is that of a fixed column of `cases`.
+  void register_cases(int64_t study_id, const study::Study& s);
+  /// Cases left 'running' by a runner that died are set back to 'pending'. Returns how many.
+  int reset_running();
+  /// Status of a case: "pending", "running", "done" or "failed"; nullopt when unknown.
+  std::optional<std::string> status(const std::string& hash);
+  /// Status running, one more attempt, started_at now. Throws std::logic_error for an unknown hash.
+  void mark_running(const std::string& hash);
+  /// Status pending (an interrupted run). Throws std::logic_error for an unknown hash.
+  void mark_pending(const std::string& hash);
+  /// One transaction: result row, iteration log, optimal trajectory (x, multipliers), status done.
+  /// A previous result of the case is replaced. `warm_start_from` is a hash or empty (none).
+  /// Throws std::logic_error for an unknown hash.
+  void record_result(const std::string& hash, const solver::SolveResult& r, const std::vector<std::string>& joints,
+                     int npj, const std::string& warm_start_from, double wall_seconds);
+  /// Status failed with the reason (kept for --retry-failed); a previous result of the case is
+  /// removed. Throws std::logic_error for an unknown hash.
+  void record_failure(const std::string& hash, const std::string& reason, double wall_seconds);
+  /// The stored optimum of a done case (x and multipliers), for warm starts.
+  std::optional<solver::WarmStart> warm_start(const std::string& hash);
+
+  /// Runs any SQL (read-only is the user's business) and returns the rows of its last statement.
+  /// Throws InputError with SQLite's message on bad SQL.
+  QueryTable query(const std::string& sql);
+
+  /// Every study run, oldest first, with counts and statistics of its cases.
+  std::vector<StudySummary> study_summaries();
+  /// A case by id (decimal) or by a unique prefix of its hash (≥ 6 hex digits). Throws InputError
+  /// when no case or several cases match.
+  StoredCase find_case(const std::string& id_or_hash_prefix);
+
+ private:
+  Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+  void ensure_swept_columns(const study::Study& s);
+  sqlite3* db_ = nullptr;
+  std::string path_;
+};
+
+}  // namespace motopt::store

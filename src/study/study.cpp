@@ -1,0 +1,267 @@
+#include "study/study.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <xxhash.h>
+
+#include "model/errors.hpp"
+#include "model/model.hpp"
+#include "model/toml_util.hpp"
+#include "motopt/version.hpp"
+
+namespace motopt::study {
+namespace tu = toml_util;
+namespace {
+
+constexpr long long kDefaultMaxCases = 10000;
+
+std::string hex128(const XXH128_hash_t& h) {
+  char buf[33];
+  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
+                static_cast<unsigned long long>(h.low64));
+  return buf;
+}
+
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open (needed for the case hash)");
+  std::stringstream s;
+  s << in.rdbuf();
+  const std::string text = s.str();
+  return hex128(XXH3_128bits(text.data(), text.size()));
+}
+
+std::string node_text(const toml::node& n) {
+  std::ostringstream s;
+  n.visit([&](const auto& v) {
+    if constexpr (toml::is_string<decltype(v)>) s << toml::value<std::string>(v.get());
+    else s << v;
+  });
+  return s.str();
+}
+
+/// Values of one axis: a list, or {range = [start, stop, step]}, {linspace = [a, b, n]},
+/// {logspace = [a, b, n]} (10^a … 10^b).
+std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, const toml::node& spec,
+                                                     const std::string& key, long long limit) {
+  std::vector<std::shared_ptr<toml::node>> out;
+  auto where = tu::where(file, &spec, key);
+  if (const toml::array* a = spec.as_array()) {
+    for (const auto& e : *a) {
+      if (e.is_table() || e.is_array_of_tables()) throw InputError(where + ": axis values must be plain values");
+      std::shared_ptr<toml::node> copy;
+      e.visit([&](const auto& v) { copy = std::make_shared<std::decay_t<decltype(v)>>(v); });
+      out.push_back(copy);
+    }
+  } else if (const toml::table* t = spec.as_table()) {
+    if (t->size() != 1) throw InputError(where + ": expected a list or one of {range, linspace, logspace}");
+    const std::string kind(t->cbegin()->first.str());
+    const std::string p = key + ".";
+    const auto v = tu::get_number_list(file, *t, p, kind);
+    if (kind == "range") {
+      if (v.size() != 3 || v[2] == 0 || (v[1] - v[0]) / v[2] < 0)
+        throw InputError(where + ": range = [start, stop, step] with a step of the direction of stop − start");
+      const bool integers = std::all_of(v.begin(), v.end(), [](double x) { return x == std::floor(x); }) &&
+                            t->get(kind)->as_array()->is_homogeneous(toml::node_type::integer);
+      const long long count = static_cast<long long>(std::floor((v[1] - v[0]) / v[2] + 1e-9)) + 1;
+      if (count > limit) throw InputError(where + ": " + std::to_string(count) + " values exceed max_cases = " + std::to_string(limit));
+      for (long long i = 0; i < count; ++i) {
+        const double x = v[0] + static_cast<double>(i) * v[2];
+        if (integers) out.push_back(std::make_shared<toml::value<int64_t>>(static_cast<int64_t>(std::llround(x))));
+        else out.push_back(std::make_shared<toml::value<double>>(x));
+      }
+    } else if (kind == "linspace" || kind == "logspace") {
+      if (v.size() != 3 || v[2] < 1 || v[2] != std::floor(v[2]))
+        throw InputError(where + ": " + kind + " = [start, stop, count] with an integer count ≥ 1");
+      const long long count = static_cast<long long>(v[2]);
+      if (count > limit) throw InputError(where + ": " + std::to_string(count) + " values exceed max_cases = " + std::to_string(limit));
+      for (long long i = 0; i < count; ++i) {
+        const double f = count == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(count - 1);
+        const double x = v[0] + f * (v[1] - v[0]);
+        out.push_back(std::make_shared<toml::value<double>>(kind == "logspace" ? std::pow(10.0, x) : x));
+      }
+    } else {
+      throw InputError(where + ": unknown axis kind '" + kind + "' (expected range, linspace or logspace)");
+    }
+  } else {
+    throw InputError(where + ": an axis is a list of values or a table {range|linspace|logspace = [...]}");
+  }
+  if (out.empty()) throw InputError(where + ": empty axis");
+  return out;
+}
+
+struct Axis {
+  std::vector<std::string> keys;                               // 1 key, or several for a zip
+  std::vector<std::vector<std::shared_ptr<toml::node>>> values;  // values[key][i]
+  size_t size() const { return values.front().size(); }
+};
+
+}  // namespace
+
+std::string case_hash(const problem::Case& c) {
+  toml::table t = c.resolved;
+  toml::table& robot = *t["robot"].as_table();
+  robot.insert_or_assign("urdf", file_hash(c.urdf));
+  const std::string act = c.actuators.empty() ? default_actuators_path(c.urdf) : c.actuators;
+  if (std::filesystem::exists(act)) robot.insert_or_assign("actuators", file_hash(act));
+  std::ostringstream s;
+  s << t << "\nmotopt " << kVersion << "\n";
+  const std::string text = s.str();
+  return hex128(XXH3_128bits(text.data(), text.size()));
+}
+
+problem::Case parse_case_text(const std::string& toml_text, const std::string& origin) {
+  toml::table doc;
+  try {
+    doc = toml::parse(toml_text, origin);
+  } catch (const toml::parse_error& e) {
+    throw InputError(origin + ": stored case does not parse: " + std::string(e.description()));
+  }
+  return problem::parse_case(doc, origin, "");
+}
+
+Study load_study(const std::string& path) {
+  Study st;
+  st.file = path;
+  {
+    std::ifstream in(path);
+    if (!in) throw InputError(path + ": cannot open study file");
+    std::stringstream s;
+    s << in.rdbuf();
+    st.text = s.str();
+  }
+  const toml::table doc = tu::parse_file(path);
+  tu::check_keys(path, doc, "", {"name", "description", "base", "max_cases", "grid"});
+  st.name = tu::get_string_or(path, doc, "", "name", std::filesystem::path(path).stem().string());
+  st.description = tu::get_string_or(path, doc, "", "description", "");
+  const long long max_cases = tu::get_integer_or(path, doc, "", "max_cases", kDefaultMaxCases);
+  if (max_cases < 1) throw InputError(tu::where(path, doc.get("max_cases"), "max_cases") + ": must be ≥ 1");
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+
+  // The base case: a file (its paths relative to itself) or an inline table (relative to the study).
+  toml::table base;
+  std::string base_file = path, base_dir = dir;
+  const toml::node* b = doc.get("base");
+  if (!b) throw InputError(path + ": key 'base': missing (a case file name or an inline [base] table)");
+  if (const auto* s = b->as_string()) {
+    base_file = (std::filesystem::path(dir) / s->get()).lexically_normal().string();
+    if (!std::filesystem::exists(base_file)) throw InputError(tu::where(path, b, "base") + ": no such case file: " + base_file);
+    base = tu::parse_file(base_file);
+    base_dir = std::filesystem::path(base_file).parent_path().string();
+  } else if (const auto* t = b->as_table()) {
+    base = *t;
+  } else {
+    throw InputError(tu::where(path, b, "base") + ": expected a case file name or a table");
+  }
+  // Resolve the robot paths once, so stored cases do not depend on where they were read from.
+  if (auto* robot = base["robot"].as_table()) {
+    for (const char* key : {"urdf", "actuators"})
+      if (auto* v = robot->get_as<std::string>(key); v && !v->get().empty() && std::filesystem::path(v->get()).is_relative())
+        robot->insert_or_assign(key, std::filesystem::absolute(std::filesystem::path(base_dir) / v->get()).lexically_normal().string());
+  }
+  // Validate the base itself first: its errors name its own file.
+  problem::parse_case(base, base_file, "");
+
+  const toml::array* grids = nullptr;
+  if (const toml::node* g = doc.get("grid")) {
+    grids = g->as_array();
+    if (!grids || !grids->is_array_of_tables())
+      throw InputError(tu::where(path, g, "grid") + ": expected [[grid]] tables");
+  }
+  std::vector<toml::table> grid_tables;
+  if (grids) for (const auto& g : *grids) grid_tables.push_back(*g.as_table());
+  if (grid_tables.empty()) grid_tables.push_back(toml::table{{"name", "base"}});  // the base case alone
+
+  std::set<std::string> names;
+  std::set<std::string> swept;
+  long long total = 0;
+  for (size_t gi = 0; gi < grid_tables.size(); ++gi) {
+    const toml::table& g = grid_tables[gi];
+    const std::string gp = "grid[" + std::to_string(gi) + "].";
+    tu::check_keys(path, g, gp, {"name", "axes", "zip"});
+    const std::string gname = tu::get_string_or(path, g, gp, "name", "grid" + std::to_string(gi));
+    if (!names.insert(gname).second) throw InputError(tu::where(path, g.get("name"), gp + "name") + ": duplicate grid name '" + gname + "'");
+    std::vector<Axis> axes;
+    if (const toml::node* a = g.get("axes")) {
+      const toml::table* at = a->as_table();
+      if (!at) throw InputError(tu::where(path, a, gp + "axes") + ": expected a table of axes");
+      for (const auto& [k, v] : *at) {
+        const std::string key(k.str());
+        axes.push_back({{key}, {axis_values(path, v, gp + "axes." + key, max_cases)}});
+      }
+    }
+    if (const toml::node* z = g.get("zip")) {
+      const toml::array* za = z->as_array();
+      if (!za || !za->is_array_of_tables()) throw InputError(tu::where(path, z, gp + "zip") + ": expected [[grid.zip]] tables");
+      for (size_t zi = 0; zi < za->size(); ++zi) {
+        const toml::table& zt = *(*za)[zi].as_table();
+        Axis axis;
+        for (const auto& [k, v] : zt) {
+          const std::string key(k.str());
+          axis.keys.push_back(key);
+          axis.values.push_back(axis_values(path, v, gp + "zip[" + std::to_string(zi) + "]." + key, max_cases));
+          if (axis.values.back().size() != axis.values.front().size())
+            throw InputError(tu::where(path, &v, gp + "zip[" + std::to_string(zi) + "]." + key) +
+                             ": zipped fields must have equal lengths (" + std::to_string(axis.values.back().size()) +
+                             " vs " + std::to_string(axis.values.front().size()) + ")");
+        }
+        if (axis.keys.empty()) throw InputError(tu::where(path, &zt, gp + "zip[" + std::to_string(zi) + "]") + ": empty zip");
+        axes.push_back(std::move(axis));
+      }
+    }
+    long long count = 1;
+    for (const auto& a : axes) {
+      count *= static_cast<long long>(a.size());
+      if (total + count > max_cases)
+        throw InputError(path + ": grid '" + gname + "' makes the study exceed max_cases = " + std::to_string(max_cases) +
+                         " (raise max_cases if this is intended)");
+    }
+    std::set<std::string> grid_keys;
+    for (const auto& a : axes)
+      for (const auto& k : a.keys) {
+        if (!grid_keys.insert(k).second) throw InputError(path + ": grid '" + gname + "' sweeps '" + k + "' twice");
+        if (swept.insert(k).second) st.swept_fields.push_back(k);
+      }
+    // Cartesian product, last axis fastest.
+    std::vector<int> pos(axes.size(), 0);
+    for (long long c = 0; c < count; ++c) {
+      long long rest = c;
+      for (int a = static_cast<int>(axes.size()) - 1; a >= 0; --a) {
+        pos[a] = static_cast<int>(rest % static_cast<long long>(axes[a].size()));
+        rest /= static_cast<long long>(axes[a].size());
+      }
+      toml::table t = base;
+      StudyCase sc;
+      sc.grid = gname;
+      sc.index = static_cast<int>(total + c);
+      sc.axis_position = pos;
+      for (size_t a = 0; a < axes.size(); ++a)
+        for (size_t k = 0; k < axes[a].keys.size(); ++k) {
+          const toml::node& value = *axes[a].values[k][pos[a]];
+          problem::set_path(t, axes[a].keys[k], value, path + ": grid '" + gname + "' axis '" + axes[a].keys[k] + "'");
+          sc.fields.emplace_back(axes[a].keys[k], node_text(value));
+        }
+      problem::Case pc;
+      try {
+        pc = problem::parse_case(t, base_file, "");
+      } catch (const InputError& e) {
+        std::string fields;
+        for (const auto& [k, v] : sc.fields) fields += (fields.empty() ? "" : ", ") + k + " = " + v;
+        throw InputError(path + ": grid '" + gname + "' case " + std::to_string(c) + " (" + fields + "): " + e.what());
+      }
+      std::ostringstream s;
+      s << pc.resolved;
+      sc.case_toml = s.str();
+      sc.hash = case_hash(pc);
+      st.cases.push_back(std::move(sc));
+    }
+    total += count;
+  }
+  return st;
+}
+
+}  // namespace motopt::study

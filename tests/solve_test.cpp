@@ -1,0 +1,135 @@
+// Whole solves: closed-form physics, the static energy, Ipopt's derivative checker, and the kick.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "dynamics/rnea.hpp"
+#include "problem/motion_problem.hpp"
+#include "solver/solve.hpp"
+#include "test_util.hpp"
+
+namespace motopt::solver {
+namespace {
+
+std::string src(const std::string& f) { return std::string(MOTOPT_SOURCE_DIR) + "/" + f; }
+
+TEST(Solve, RotorRestToRestConvergesToTheContinuousOptimumFromAbove) {
+  // Uniform knot vectors with 4, 8, 16 intervals are nested: the optimal cost cannot increase.
+  const double I = 0.26, delta = 1.0, T = 1.0;
+  const double exact = 12.0 * I * I * delta * delta / (T * T * T);
+  double previous = INFINITY, previous_error = INFINITY;
+  for (int npj : {7, 11, 19, 35}) {
+    const problem::Case c = problem::load_case(src("tests/data/turntable.toml"), {"motion.npj=" + std::to_string(npj)});
+    const Model model = load_case_model(c);
+    const SolveResult r = solve(c, model);
+    ASSERT_TRUE(r.optimal) << r.status;
+    const double error = r.objective - exact;
+    EXPECT_GT(error, -1e-6 * exact) << "npj " << npj;          // never below the continuous optimum
+    EXPECT_LE(r.objective, previous + 1e-9) << "npj " << npj;  // nested spaces
+    EXPECT_LT(error, 0.6 * previous_error) << "npj " << npj;   // and converging
+    std::printf("rotor npj %d: cost %.6f, continuous optimum %.6f, error %.3e\n", npj, r.objective, exact, error);
+    previous = r.objective, previous_error = error;
+  }
+  // First order: the rest conditions q̈(0) = q̈(T) = 0 leave a boundary layer of width T/m, so the
+  // error halves when the intervals double (measured 0.225, 0.098, 0.046 for m = 8, 16, 32).
+  EXPECT_LT(previous_error, 0.06 * exact);
+}
+
+TEST(Solve, StandingStillCostsExactlyItsStaticJouleEnergy) {
+  // Initial guess of the kick = half-sitting held still: u is the static torque at every instant,
+  // q̇ = 0, so eq. (20) is tf · Σ R/Kem² u_static² and the trapezoid rule is exact.
+  const problem::Case c = problem::load_case(src("studies/kick.toml"), {"motion.tf_free=false", "motion.tf=1.3"});
+  const Model model = load_case_model(c);
+  problem::MotionProblem p(c, model);
+  std::vector<double> x(p.num_variables());
+  p.initial_point(x.data());
+  Eigen::VectorXd q(model.nq);
+  for (int k = 0; k < model.nq; ++k) q[k] = x[k * p.num_params_per_joint()];
+  dynamics::Data d(model);
+  const auto fr = dynamics::JointFriction::from_model(model, c.cr);
+  dynamics::rnea(model, d, fr, q, Eigen::VectorXd::Zero(model.nq), Eigen::VectorXd::Zero(model.nq));
+  double joule = 0;
+  for (int k = 0; k < model.nq; ++k) {
+    const Actuator& a = model.actuators[k];
+    joule += a.winding_resistance / (a.kem() * a.kem()) * d.tau[k] * d.tau[k];
+  }
+  EXPECT_NEAR(p.energy(x.data()), 1.3 * joule, 1e-12 * joule);
+  EXPECT_GT(joule, 0.0);
+}
+
+TEST(Solve, IpoptDerivativeCheckerFindsNoErrorAtARandomPoint) {
+  // Ipopt's own first-order checker (forward differences) on a coarse kick, started at a random
+  // moving point. Its default step 1e-8 on an objective of ~100 J leaves ~1e-5 of round-off in
+  // each difference, above the 1e-4 relative test on gradient entries of ~0.1 (measured; central
+  // differences confirm those entries to 1e-8): a step of 1e-6 keeps the checker meaningful.
+  const std::string log = ::testing::TempDir() + "/derivative_checker.txt";
+  const problem::Case c = problem::load_case(
+      src("studies/kick.toml"),
+      {"motion.npj=7", "discretization.constraint_instants=5", "discretization.integration_points=21",
+       "solver.hessian=\"lbfgs\"", "solver.max_iter=0", "solver.ipopt.derivative_test=\"first-order\"",
+       "solver.ipopt.derivative_test_tol=1e-4", "solver.ipopt.derivative_test_perturbation=1e-6", "solver.ipopt.output_file=\"" + log + "\"",
+       "solver.ipopt.file_print_level=4"});
+  const Model model = load_case_model(c);
+  problem::MotionProblem p(c, model);
+  WarmStart ws;
+  ws.x.resize(p.num_variables());
+  p.initial_point(ws.x.data());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  for (size_t i = 0; i + 1 < ws.x.size(); ++i) ws.x[i] += u(rng);
+  ws.z_L.assign(ws.x.size(), 0.0), ws.z_U.assign(ws.x.size(), 0.0), ws.lambda.assign(p.num_constraints(), 0.0);
+  SolveOptions o;
+  o.warm_start = ws;
+  solve(c, model, o);
+  std::ifstream in(log);
+  std::stringstream text;
+  text << in.rdbuf();
+  ASSERT_NE(text.str().find("Starting derivative checker"), std::string::npos) << "checker did not run";
+  EXPECT_NE(text.str().find("No errors detected by derivative checker"), std::string::npos) << text.str().substr(0, 3000);
+}
+
+struct KickOutcome {
+  SolveResult bent, straight;
+};
+
+const KickOutcome& kick_outcome() {
+  static const KickOutcome k = [] {
+    const problem::Case bent = problem::load_case(src("studies/kick.toml"));
+    const problem::Case straight =
+        problem::load_case(src("studies/kick.toml"), {"constraints.joint_limits.lower_deg.RLEG_JOINT3=-2.0"});
+    const Model model = load_case_model(bent);
+    return KickOutcome{solve(bent, model), solve(straight, model)};
+  }();
+  return k;
+}
+
+TEST(Solve, KickWithAndWithoutKneeBendConvergesToOptimalSolutionFound) {
+  const auto& k = kick_outcome();
+  EXPECT_EQ(k.bent.status, "Solve_Succeeded");
+  EXPECT_EQ(k.straight.status, "Solve_Succeeded");
+  EXPECT_LT(k.bent.primal_infeasibility, 1e-6);
+  EXPECT_LT(k.straight.primal_infeasibility, 1e-6);
+  // Lifting a lower bound can only widen the feasible set: the straight-knee optimum is no worse
+  // (up to solver tolerance and local minima, which would show here).
+  EXPECT_LE(k.straight.energy, k.bent.energy * (1 + 1e-4));
+  std::printf("kick energy: knee >= 20 deg %.4f J (%d it, %.2f s), free knee %.4f J (%d it, %.2f s)\n", k.bent.energy,
+              k.bent.iterations, k.bent.time_total, k.straight.energy, k.straight.iterations, k.straight.time_total);
+}
+
+TEST(Solve, KickDenseCheckShowsSmallViolationsBetweenInstants) {
+  const auto& k = kick_outcome();
+  for (const SolveResult* r : {&k.bent, &k.straight})
+    for (int f = 0; f < static_cast<int>(problem::Family::kCount); ++f) {
+      if (!r->violations.present[f]) continue;
+      EXPECT_LT(r->violations.at_instants[f], 1e-6) << problem::family_name(static_cast<problem::Family>(f));
+      // Between the 13 instants the constraints may be violated; for this kick by < 1e-2 of their
+      // scale (rad, fraction of the actuator envelope, m, wrench/weight).
+      EXPECT_LT(r->violations.dense[f], 1e-2) << problem::family_name(static_cast<problem::Family>(f));
+    }
+}
+
+}  // namespace
+}  // namespace motopt::solver
