@@ -2,7 +2,6 @@
 // tests fill through the store API: output formats, the summary, a resampled stored case, and one
 // line on stderr with exit code 2 for bad SQL, unknown cases and files that are not ours.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,11 +9,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
@@ -51,8 +49,8 @@ RunResult run_motopt(const std::string& args) {
   const std::string stem = "motopt_cli_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
   const fs::path out = fs::temp_directory_path() / (stem + ".out");
   const fs::path err = fs::temp_directory_path() / (stem + ".err");
-  const std::string cmd = "cd '" MOTOPT_SOURCE_DIR "' && '" MOTOPT_BINARY "' " + args + " >'" + out.string() + "' 2>'" +
-                          err.string() + "'";
+  const std::string cmd =
+      "cd '" MOTOPT_SOURCE_DIR "' && '" MOTOPT_BINARY "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -69,7 +67,8 @@ void expect_one_line_error(const RunResult& r, const std::string& must_contain) 
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_EQ(r.err.rfind("motopt: error:", 0), 0u) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(must_contain), std::string::npos) << "stderr: " << r.err << "expected to contain: " << must_contain;
+  EXPECT_NE(r.err.find(must_contain), std::string::npos)
+      << "stderr: " << r.err << "expected to contain: " << must_contain;
 }
 
 /// A fresh directory per test holding a database with one hand-made study of three cases: two
@@ -78,7 +77,8 @@ class CliStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     static int counter = 0;
-    dir_ = fs::temp_directory_path() / ("motopt_cli_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    dir_ = fs::temp_directory_path() /
+           ("motopt_cli_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     db_path_ = (dir_ / "r.sqlite").string();
@@ -139,7 +139,8 @@ TEST_F(CliStoreTest, QueryPrintsAnAlignedTableWithAHeader) {
 TEST_F(CliStoreTest, QueryCsvQuotesFieldsPerRfc4180) {
   fill_fake_database();
   const RunResult r =
-      run_motopt("query " + db_path_ + " \"SELECT id, reason, 'say \\\"hi\\\"' AS q, energy FROM case_results ORDER BY id\" --format csv");
+      run_motopt("query " + db_path_ +
+                 " \"SELECT id, reason, 'say \\\"hi\\\"' AS q, energy FROM case_results ORDER BY id\" --format csv");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = lines_of(r.out);
   ASSERT_EQ(lines.size(), 4u) << r.out;
@@ -150,8 +151,9 @@ TEST_F(CliStoreTest, QueryCsvQuotesFieldsPerRfc4180) {
 
 TEST_F(CliStoreTest, QueryJsonIsAnArrayOfObjectsWithTypedValues) {
   fill_fake_database();
-  const RunResult r = run_motopt("query " + db_path_ +
-                                 " \"SELECT id, hash, \\\"friction.cr\\\" AS cr, energy FROM case_results ORDER BY id\" --format json");
+  const RunResult r =
+      run_motopt("query " + db_path_ +
+                 " \"SELECT id, hash, \\\"friction.cr\\\" AS cr, energy FROM case_results ORDER BY id\" --format json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_TRUE(j.is_array());
@@ -208,27 +210,41 @@ TEST_F(CliStoreTest, FilesThatAreNotResultsDatabasesAreOneLineErrors) {
 
 /// The kick case as a one-case study, "solved" with the initial point: enough to check that export
 /// rebuilds the problem from the stored case and resamples the stored variables.
-TEST_F(CliStoreTest, ExportResamplesAStoredCaseAtTheRequestedRate) {
-  const fs::path study_file = dir_ / "one.toml";
-  std::ofstream(study_file) << "name = \"one\"\nbase = \"" MOTOPT_SOURCE_DIR "/studies/kick.toml\"\n"
-                               "[[grid]]\nname = \"cr\"\n[grid.axes]\n\"friction.cr\" = [50.0]\n";
-  const study::Study s = study::load_study(study_file.string());
-  ASSERT_EQ(s.cases.size(), 1u);
-  const problem::Case c = study::parse_case_text(s.cases[0].case_toml, "test");
-  const Model model = solver::load_case_model(c);
-  problem::MotionProblem problem(c, model);
+struct KickCase {
+  study::Study study;
+  problem::Case c;
+  Model model;
   solver::SolveResult r;
-  r.status = "Solve_Succeeded";
-  r.optimal = true;
-  r.x.resize(problem.num_variables());
-  problem.initial_point(r.x.data());
-  r.tf = problem.tf(r.x.data());
-  r.energy = problem.energy(r.x.data());
-  {
-    store::Database db = store::Database::open(db_path_, true);
-    db.register_cases(db.begin_study(s), s);
-    db.record_result(s.cases[0].hash, r, model.joint_names, c.npj, "", 1.0);
-  }
+};
+
+KickCase store_kick_case(const fs::path& dir, const std::string& db_path) {
+  const fs::path study_file = dir / "one.toml";
+  std::ofstream(study_file) << "name = \"one\"\nbase = \"" MOTOPT_SOURCE_DIR
+                               "/studies/kick.toml\"\n"
+                               "[[grid]]\nname = \"cr\"\n[grid.axes]\n\"friction.cr\" = [50.0]\n";
+  KickCase k;
+  k.study = study::load_study(study_file.string());
+  k.c = study::parse_case_text(k.study.cases.at(0).case_toml, "test");
+  k.model = solver::load_case_model(k.c);
+  problem::MotionProblem problem(k.c, k.model);
+  k.r.status = "Solve_Succeeded";
+  k.r.optimal = true;
+  k.r.x.resize(problem.num_variables());
+  problem.initial_point(k.r.x.data());
+  k.r.tf = problem.tf(k.r.x.data());
+  k.r.energy = problem.energy(k.r.x.data());
+  store::Database db = store::Database::open(db_path, true);
+  db.register_cases(db.begin_study(k.study), k.study);
+  db.record_result(k.study.cases[0].hash, k.r, k.model.joint_names, k.c.npj, "", 1.0);
+  return k;
+}
+
+TEST_F(CliStoreTest, ExportResamplesAStoredCaseAtTheRequestedRate) {
+  const KickCase k = store_kick_case(dir_, db_path_);
+  const study::Study& s = k.study;
+  const problem::Case& c = k.c;
+  const Model& model = k.model;
+  const solver::SolveResult& r = k.r;
   const double rate = 40.0;
   const std::string csv = (dir_ / "t.csv").string(), links = (dir_ / "links.csv").string();
   const RunResult run = run_motopt("export " + db_path_ + " " + s.cases[0].hash.substr(0, 8) + " --csv " + csv +
@@ -259,6 +275,29 @@ TEST_F(CliStoreTest, ExportResamplesAStoredCaseAtTheRequestedRate) {
   EXPECT_EQ(parents.size(), model.links.size());
   EXPECT_EQ(parents.at("LLEG_LINK5").get<std::string>(), "LLEG_LINK4");
   EXPECT_EQ(parents.at("LLEG_LINK0").get<std::string>(), "BODY");
+}
+
+/// The analysis scripts (analysis/*.py, Debian's Python) run on a database the store wrote and
+/// draw their PNGs; the filmstrip goes through `motopt export --links`.
+TEST_F(CliStoreTest, AnalysisScriptsDrawFiguresFromADatabase) {
+  fill_fake_database();
+  const std::string out = (dir_ / "figures").string();
+  auto python = [&](const std::string& args) {
+    const std::string cmd = "cd '" MOTOPT_SOURCE_DIR "' && /usr/bin/python3 analysis/" + args + " >'" +
+                            (dir_ / "py.log").string() + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << args << ":\n" << slurp(dir_ / "py.log");
+  };
+  python("plot_energy.py " + db_path_ + " --out " + out);
+  python("plot_status.py " + db_path_ + " --out " + out);
+  EXPECT_TRUE(fs::exists(fs::path(out) / "energy_fake_cr_friction.cr.png"));
+  EXPECT_TRUE(fs::exists(fs::path(out) / "status_fake_cr_friction.cr.png"));
+
+  const std::string kick_db = (dir_ / "kick.sqlite").string();
+  store_kick_case(dir_, kick_db);
+  python("plot_filmstrip.py " + kick_db + " 1 --frames 3 --trace LLEG_LINK5 --motopt '" MOTOPT_BINARY "' --out " + out +
+         "/film.png");
+  EXPECT_TRUE(fs::exists(fs::path(out) / "film.png"));
 }
 
 }  // namespace

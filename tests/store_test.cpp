@@ -2,7 +2,6 @@
 // columns, one transaction per result, warm starts, and a clear InputError for every file that is
 // not ours (corrupt, foreign, other schema version, locked) without touching it.
 #include <gtest/gtest.h>
-
 #include <sqlite3.h>
 #include <unistd.h>
 
@@ -10,11 +9,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "model/errors.hpp"
 #include "store/database.hpp"
@@ -36,7 +34,8 @@ class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     static int counter = 0;
-    dir_ = fs::temp_directory_path() / ("motopt_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    dir_ = fs::temp_directory_path() /
+           ("motopt_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -68,10 +67,13 @@ study::StudyCase make_case(const std::string& grid, int index, double cr, int np
   study::StudyCase c;
   c.grid = grid;
   c.index = index;
-  if (grid == "cr") c.fields = {{"friction.cr", std::to_string(cr)}, {"criterion.type", "\"energy\""}};
-  else c.fields = {{"motion.npj", std::to_string(npj)}};
+  if (grid == "cr")
+    c.fields = {{"friction.cr", std::to_string(cr)}, {"criterion.type", "\"energy\""}};
+  else
+    c.fields = {{"motion.npj", std::to_string(npj)}};
   std::ostringstream toml;
-  toml << "[friction]\ncr = " << std::to_string(cr) << "\n[motion]\nnpj = " << npj << "\n[criterion]\ntype = \"energy\"\n";
+  toml << "[friction]\ncr = " << std::to_string(cr) << "\n[motion]\nnpj = " << npj
+       << "\n[criterion]\ntype = \"energy\"\n";
   c.case_toml = toml.str();
   c.hash = hash;
   return c;
@@ -121,7 +123,8 @@ solver::SolveResult fake_result(int n, int m, double energy) {
   r.violations.dense[static_cast<int>(problem::Family::kContact)] = 1e-5;
   r.time_total = 12.5, r.time_ipopt = 8.0, r.time_evaluations = 4.5;
   r.evaluations = 99;
-  for (int k = 0; k < 3; ++k) r.log.push_back({k, k == 1, 10.0 - k, 1e-2 / (k + 1), 1e-1 / (k + 1), 0.1, 0.5, 0.01 * k});
+  for (int k = 0; k < 3; ++k)
+    r.log.push_back({k, k == 1, 10.0 - k, 1e-2 / (k + 1), 1e-1 / (k + 1), 0.1, 0.5, 0.01 * k});
   return r;
 }
 
@@ -134,8 +137,13 @@ TEST_F(StoreTest, NewDatabaseHasMetaSchemaVersionAndWalJournal) {
   EXPECT_EQ(scalar(db, "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(scalar(db, "PRAGMA foreign_keys"), "1");
   for (const char* t : {"studies", "cases", "study_cases", "results", "iterations", "trajectories"})
-    EXPECT_EQ(scalar(db, std::string("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = '") + t + "'"), "1") << t;
-  EXPECT_EQ(scalar(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name IN ('cases_status', 'iterations_case')"), "2");
+    EXPECT_EQ(scalar(db, std::string("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = '") + t + "'"),
+              "1")
+        << t;
+  EXPECT_EQ(
+      scalar(db,
+             "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name IN ('cases_status', 'iterations_case')"),
+      "2");
 }
 
 TEST_F(StoreTest, ReopeningAnExistingDatabaseKeepsItsContents) {
@@ -151,8 +159,9 @@ TEST_F(StoreTest, BeginStudyRecordsFileTextVersionHostAndUtcStart) {
   Database db = Database::open(file("r.sqlite"), true);
   const study::Study s = make_study();
   const int64_t id = db.begin_study(s);
-  const QueryTable t = db.query("SELECT name, file, text, motopt_version, git_commit, host, started_at FROM studies WHERE id = " +
-                                std::to_string(id));
+  const QueryTable t =
+      db.query("SELECT name, file, text, motopt_version, git_commit, host, started_at FROM studies WHERE id = " +
+               std::to_string(id));
   ASSERT_EQ(t.rows.size(), 1u);
   EXPECT_EQ(*t.rows[0][0], "fake");
   EXPECT_EQ(*t.rows[0][1], s.file);
@@ -233,7 +242,8 @@ TEST_F(StoreTest, SweptFieldOfALaterStudyIsAddedAndFilledForEarlierCases) {
   later.cases = {c};
   db.register_cases(db.begin_study(later), later);
   EXPECT_EQ(scalar(db, "SELECT \"friction.ud_scale\" FROM cases WHERE hash = '" + c.hash + "'"), "0.5");
-  EXPECT_EQ(scalar(db, "SELECT \"with \"\"quotes\"\" and 'apostrophes'\" FROM cases WHERE hash = '" + c.hash + "'"), "3");
+  EXPECT_EQ(scalar(db, "SELECT \"with \"\"quotes\"\" and 'apostrophes'\" FROM cases WHERE hash = '" + c.hash + "'"),
+            "3");
   // The earlier cases' TOML has no ud_scale: NULL; their friction.cr is unchanged.
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases WHERE \"friction.ud_scale\" IS NULL"), "4");
   EXPECT_EQ(scalar(db, "SELECT \"friction.cr\" FROM cases WHERE hash = '" + c.hash + "'"), "");  // not swept by 'later'
@@ -272,7 +282,8 @@ TEST_F(StoreTest, RecordResultWritesEveryTableInOneTransaction) {
   const QueryTable res = db.query(
       "SELECT ipopt_status, status_code, optimal, iterations, energy, objective, tf, primal_infeasibility, "
       "dual_infeasibility, violation_instants, violation_dense, violations_json, time_total, time_ipopt, "
-      "time_evaluations, evaluations, n_variables, n_constraints, jacobian_nonzeros FROM results WHERE case_id = " + id);
+      "time_evaluations, evaluations, n_variables, n_constraints, jacobian_nonzeros FROM results WHERE case_id = " +
+      id);
   ASSERT_EQ(res.rows.size(), 1u);
   const auto& row = res.rows[0];
   EXPECT_EQ(*row[0], "Solve_Succeeded");
@@ -293,7 +304,8 @@ TEST_F(StoreTest, RecordResultWritesEveryTableInOneTransaction) {
   EXPECT_EQ(*row[17], "4");
   EXPECT_EQ(*row[18], "28");
 
-  const QueryTable it = db.query("SELECT iter, restoration, objective, wall FROM iterations WHERE case_id = " + id + " ORDER BY iter");
+  const QueryTable it =
+      db.query("SELECT iter, restoration, objective, wall FROM iterations WHERE case_id = " + id + " ORDER BY iter");
   ASSERT_EQ(it.rows.size(), 3u);
   EXPECT_EQ(*it.rows[1][1], "1");
   EXPECT_EQ(*it.rows[2][2], "8");
@@ -303,7 +315,8 @@ TEST_F(StoreTest, RecordResultWritesEveryTableInOneTransaction) {
   EXPECT_EQ(*tr.rows[0][1], "7");
   EXPECT_EQ(nlohmann::json::parse(*tr.rows[0][3]).size(), 5u);
 
-  const QueryTable c = db.query("SELECT status, warm_start_from, wall_time, attempts, finished_at IS NOT NULL FROM cases WHERE id = " + id);
+  const QueryTable c = db.query(
+      "SELECT status, warm_start_from, wall_time, attempts, finished_at IS NOT NULL FROM cases WHERE id = " + id);
   EXPECT_EQ(*c.rows[0][0], "done");
   EXPECT_EQ(*c.rows[0][1], s.cases[3].hash);
   EXPECT_EQ(*c.rows[0][2], "14.25");
@@ -371,7 +384,8 @@ TEST_F(StoreTest, RecordFailureKeepsTheReasonAndDropsAnOldResult) {
   db.mark_running(h);
   db.record_failure(h, "worker ended without a result (signal 9)", 42.0);
   EXPECT_EQ(db.status(h), "failed");
-  EXPECT_EQ(scalar(db, "SELECT reason FROM cases WHERE hash = '" + h + "'"), "worker ended without a result (signal 9)");
+  EXPECT_EQ(scalar(db, "SELECT reason FROM cases WHERE hash = '" + h + "'"),
+            "worker ended without a result (signal 9)");
   EXPECT_EQ(scalar(db, "SELECT wall_time FROM cases WHERE hash = '" + h + "'"), "42");
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM results"), "0");
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM trajectories"), "0");
@@ -416,8 +430,8 @@ TEST_F(StoreTest, QueryReturnsColumnsTypesAndRejectsBadSql) {
   Database db = Database::open(file("r.sqlite"), true);
   const QueryTable t = db.query("SELECT 1 AS a, 0.1 AS b, 'x' AS c, NULL AS d, x'00ff' AS e");
   ASSERT_EQ(t.columns, (std::vector<std::string>{"a", "b", "c", "d", "e"}));
-  EXPECT_EQ(t.types[0], (std::vector<ValueType>{ValueType::kInteger, ValueType::kReal, ValueType::kText, ValueType::kNull,
-                                                ValueType::kBlob}));
+  EXPECT_EQ(t.types[0], (std::vector<ValueType>{ValueType::kInteger, ValueType::kReal, ValueType::kText,
+                                                ValueType::kNull, ValueType::kBlob}));
   EXPECT_EQ(*t.rows[0][1], "0.1");
   EXPECT_FALSE(t.rows[0][3].has_value());
   EXPECT_EQ(*t.rows[0][4], "x'00ff'");
@@ -428,6 +442,8 @@ TEST_F(StoreTest, QueryReturnsColumnsTypesAndRejectsBadSql) {
     EXPECT_NE(std::string(e.what()).find("SQL error"), std::string::npos) << e.what();
   }
   EXPECT_THROW(db.query("SELECT * FROM no_such_table"), InputError);
+  // A quoted name that is no column (a field no study swept) is an error, not the string "…".
+  EXPECT_THROW(db.query("SELECT \"motion.npj\" FROM cases"), InputError);
   EXPECT_THROW(db.query("  "), InputError);
 }
 
@@ -445,10 +461,10 @@ TEST_F(StoreTest, FindCaseByIdOrUniqueHashPrefix) {
   const StoredCase byhash = db.find_case("00000000000000000000000000000BB2");  // any case
   EXPECT_EQ(byhash.id, 4);
   EXPECT_FALSE(byhash.trajectory.has_value());
-  EXPECT_THROW(db.find_case("99"), InputError);                      // no such id
-  EXPECT_THROW(db.find_case("abc"), InputError);                     // too short a prefix
-  EXPECT_THROW(db.find_case("0000000000"), InputError);              // ambiguous
-  EXPECT_THROW(db.find_case("fffffff"), InputError);                 // no such hash
+  EXPECT_THROW(db.find_case("99"), InputError);          // no such id
+  EXPECT_THROW(db.find_case("abc"), InputError);         // too short a prefix
+  EXPECT_THROW(db.find_case("0000000000"), InputError);  // ambiguous
+  EXPECT_THROW(db.find_case("fffffff"), InputError);     // no such hash
 }
 
 TEST_F(StoreTest, StudySummariesCountStatusesAndTakeMedians) {
@@ -519,7 +535,9 @@ TEST_F(StoreTest, ForeignSqliteDatabaseIsRejectedAndNotModified) {
 
 TEST_F(StoreTest, DatabaseOfAnotherApplicationIsRejected) {
   const std::string path = file("other.sqlite");
-  raw_exec(path, "CREATE TABLE meta (key TEXT, value TEXT); INSERT INTO meta VALUES ('application', 'other'), ('schema_version', '1');");
+  raw_exec(path,
+           "CREATE TABLE meta (key TEXT, value TEXT); INSERT INTO meta VALUES ('application', 'other'), "
+           "('schema_version', '1');");
   expect_open_error(path, true, "not a motopt results database");
 }
 

@@ -1,4 +1,7 @@
 // motopt query / show / export: reading a results database (src/store, schema in store/schema.md).
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -6,12 +9,9 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <console_bridge/console.h>
-#include <nlohmann/json.hpp>
-#include <urdf_parser/urdf_parser.h>
 
 #include "cli/commands.hpp"
 #include "cli/output.hpp"
@@ -42,10 +42,14 @@ size_t display_width(const std::string& s) {
 std::string escape_for_table(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '\n') out += "\\n";
-    else if (c == '\r') out += "\\r";
-    else if (c == '\t') out += "\\t";
-    else out += c;
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\r')
+      out += "\\r";
+    else if (c == '\t')
+      out += "\\t";
+    else
+      out += c;
   }
   return out;
 }
@@ -117,14 +121,19 @@ void print_json(std::ostream& os, const QueryTable& t) {
     for (size_t c = 0; c < keys.size(); ++c) {
       const auto& v = t.rows[r][c];
       switch (t.types[r][c]) {
-        case ValueType::kNull: o[keys[c]] = nullptr; break;
-        case ValueType::kInteger: o[keys[c]] = std::stoll(*v); break;
+        case ValueType::kNull:
+          o[keys[c]] = nullptr;
+          break;
+        case ValueType::kInteger:
+          o[keys[c]] = std::stoll(*v);
+          break;
         case ValueType::kReal: {
           const double d = std::strtod(v->c_str(), nullptr);
           o[keys[c]] = std::isfinite(d) ? nlohmann::ordered_json(d) : nlohmann::ordered_json(nullptr);
           break;
         }
-        default: o[keys[c]] = *v;
+        default:
+          o[keys[c]] = *v;
       }
     }
     os << (r ? ",\n " : "\n ") << o.dump();
@@ -139,9 +148,12 @@ struct QueryOptions {
 void run_query(const QueryOptions& o) {
   store::Database db = store::Database::open(o.db, false);
   const QueryTable t = db.query(o.sql);
-  if (o.format == "csv") print_csv(std::cout, t);
-  else if (o.format == "json") print_json(std::cout, t);
-  else print_table(std::cout, t);
+  if (o.format == "csv")
+    print_csv(std::cout, t);
+  else if (o.format == "json")
+    print_json(std::cout, t);
+  else
+    print_table(std::cout, t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -163,8 +175,9 @@ void run_show(const std::string& path) {
     by_status += (by_status.empty() ? "" : ", ") + *row[1] + " " + *row[0];
   }
   const std::vector<store::StudySummary> studies = db.study_summaries();
-  std::printf("%s: %zu stud%s, %d case%s%s%s%s\n", path.c_str(), studies.size(), studies.size() == 1 ? "y" : "ies", cases,
-              cases == 1 ? "" : "s", by_status.empty() ? "" : " (", by_status.c_str(), by_status.empty() ? "" : ")");
+  std::printf("%s: %zu stud%s, %d case%s%s%s%s\n", path.c_str(), studies.size(), studies.size() == 1 ? "y" : "ies",
+              cases, cases == 1 ? "" : "s", by_status.empty() ? "" : " (", by_status.c_str(),
+              by_status.empty() ? "" : ")");
   for (const auto& s : studies) {
     std::printf("\nstudy %lld  %s  (%s)\n", static_cast<long long>(s.id), s.name.c_str(), s.file.c_str());
     if (!s.description.empty()) std::printf("  description  %s\n", s.description.c_str());
@@ -186,7 +199,8 @@ void run_show(const std::string& path) {
                   s.energy.count);
     else
       std::printf("  energy       none (no actuator data)\n");
-    std::printf("  iterations   median %.0f (min %.0f, max %.0f)\n", s.iterations.median, s.iterations.min, s.iterations.max);
+    std::printf("  iterations   median %.0f (min %.0f, max %.0f)\n", s.iterations.median, s.iterations.min,
+                s.iterations.max);
     std::printf("  time total   median %.3g s (min %.3g, max %.3g)\n", s.time_total.median, s.time_total.min,
                 s.time_total.max);
   }
@@ -291,7 +305,8 @@ void add_query_command(CLI::App& app) {
   auto o = std::make_shared<QueryOptions>();
   CLI::App* sub = app.add_subcommand("query", "Run SQL on a results database and print the rows");
   sub->add_option("db", o->db, "results database (.sqlite)")->required();
-  sub->add_option("sql", o->sql, "SQL, e.g. \"SELECT hash, energy FROM case_results WHERE status = 'done'\"")->required();
+  sub->add_option("sql", o->sql, "SQL, e.g. \"SELECT hash, energy FROM case_results WHERE status = 'done'\"")
+      ->required();
   sub->add_option("--format", o->format, "table, csv or json")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->capture_default_str();

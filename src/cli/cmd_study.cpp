@@ -21,9 +21,12 @@
 namespace motopt::cli {
 namespace {
 
-std::string fields_text(const study::StudyCase& c) {
+std::string fields_text(const study::StudyCase& c, bool short_names = false) {
   std::string s;
-  for (const auto& [k, v] : c.fields) s += (s.empty() ? "" : "  ") + k + "=" + v;
+  for (const auto& [k, v] : c.fields) {
+    const std::string name = short_names && k.rfind('.') != std::string::npos ? k.substr(k.rfind('.') + 1) : k;
+    s += (s.empty() ? "" : "  ") + name + "=" + v;
+  }
   return s.empty() ? "(base case)" : s;
 }
 
@@ -46,11 +49,11 @@ class DatabaseSink : public study::ResultSink {
   void finished(const study::StudyCase& c, const solver::SolveResult& r, const std::string& warm_from, double wall) override {
     const problem::Case pc = study::parse_case_text(c.case_toml, c.grid);
     db_.record_result(c.hash, r, joints_for(pc), pc.npj, warm_from, wall);
-    rows_[c.index] = {c.grid, fields_text(c), r.status, r.energy, r.iterations, r.time_total};
+    rows_[c.index] = {c.grid, fields_text(c, true), r.status, r.energy, r.iterations, r.time_total};
   }
   void failed(const study::StudyCase& c, const std::string& reason, double wall) override {
     db_.record_failure(c.hash, reason, wall);
-    rows_[c.index] = {c.grid, fields_text(c), "FAILED: " + reason, NAN, 0, wall};
+    rows_[c.index] = {c.grid, fields_text(c, true), "FAILED: " + reason, NAN, 0, wall};
   }
   void interrupted(const study::StudyCase& c) override { db_.mark_pending(c.hash); }
   std::optional<solver::WarmStart> warm_start(const std::string& hash) override { return db_.warm_start(hash); }
@@ -130,7 +133,9 @@ int run_run(const RunCommandOptions& o) {
                skipped_failed && !o.retry_failed ? " (--retry-failed reruns them)" : "", todo.size(), jobs, db_path.c_str());
 
   study::RunOptions ro;
-  ro.worker_executable = std::filesystem::read_symlink("/proc/self/exe").string();
+  // /proc/self/exe, not its target: the workers run this very binary even if a rebuild replaced
+  // the file during a long sweep.
+  ro.worker_executable = "/proc/self/exe";
   ro.jobs = jobs;
   ro.threads_per_job = threads;
   ro.case_timeout = o.timeout;

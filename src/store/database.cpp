@@ -1,8 +1,8 @@
 #include "store/database.hpp"
 
-#include <unistd.h>
-
 #include <sqlite3.h>
+#include <toml++/toml.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -13,12 +13,10 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <stdexcept>
-
-#include <nlohmann/json.hpp>
-#include <toml++/toml.h>
 
 #include "model/errors.hpp"
 #include "motopt/version.hpp"
@@ -122,11 +120,12 @@ CREATE VIEW case_results AS SELECT * FROM cases LEFT JOIN results ON results.cas
 )sql";
 
 constexpr std::array<const char*, 7> kTables = {"meta",    "studies",    "cases",       "study_cases",
-                                               "results", "iterations", "trajectories"};
+                                                "results", "iterations", "trajectories"};
 // The columns of `cases` that are not swept fields (a swept field may not take these names).
 const std::set<std::string> kFixedCaseColumns = {
-    "id",     "hash",   "grid",     "study_index",     "fields",     "case_toml",   "status",
-    "reason", "attempts", "warm_start_from", "started_at", "finished_at", "wall_time"};
+    "id",         "hash",        "grid",     "study_index", "fields",
+    "case_toml",  "status",      "reason",   "attempts",    "warm_start_from",
+    "started_at", "finished_at", "wall_time"};
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -185,7 +184,9 @@ class Statement {
   Statement& bind(int i, int v) { return bind(i, static_cast<int64_t>(v)); }
   Statement& bind(int i, bool v) { return bind(i, static_cast<int64_t>(v ? 1 : 0)); }
   /// NaN is stored as NULL (SQLite has no NaN).
-  Statement& bind(int i, double v) { return checked(std::isnan(v) ? sqlite3_bind_null(s_, i) : sqlite3_bind_double(s_, i, v)); }
+  Statement& bind(int i, double v) {
+    return checked(std::isnan(v) ? sqlite3_bind_null(s_, i) : sqlite3_bind_double(s_, i, v));
+  }
   Statement& bind(int i, const std::string& v) {
     return checked(sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
   }
@@ -213,10 +214,13 @@ class Statement {
   bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
   int64_t integer(int c) const { return sqlite3_column_int64(s_, c); }
   /// NULL as NaN.
-  double real(int c) const { return is_null(c) ? std::numeric_limits<double>::quiet_NaN() : sqlite3_column_double(s_, c); }
+  double real(int c) const {
+    return is_null(c) ? std::numeric_limits<double>::quiet_NaN() : sqlite3_column_double(s_, c);
+  }
   std::string text(int c) const {
     const auto* p = sqlite3_column_text(s_, c);
-    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(s_, c))) : std::string();
+    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(s_, c)))
+             : std::string();
   }
   sqlite3_stmt* handle() const { return s_; }
 
@@ -315,23 +319,37 @@ SqlValue value_of_toml_text(const std::string& text) {
 }
 
 /// JSON has no NaN or infinity: non-finite numbers are written as null.
-nlohmann::ordered_json num(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); }
+nlohmann::ordered_json num(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
 
 nlohmann::ordered_json json_of(const SqlValue& v) {
   switch (v.type) {
-    case ValueType::kInteger: return v.i;
-    case ValueType::kReal: return num(v.d);
-    case ValueType::kText: return v.s;
-    default: return nullptr;
+    case ValueType::kInteger:
+      return v.i;
+    case ValueType::kReal:
+      return num(v.d);
+    case ValueType::kText:
+      return v.s;
+    default:
+      return nullptr;
   }
 }
 
 void bind_value(Statement& st, int i, const SqlValue& v) {
   switch (v.type) {
-    case ValueType::kInteger: st.bind(i, v.i); break;
-    case ValueType::kReal: st.bind(i, v.d); break;
-    case ValueType::kText: st.bind(i, v.s); break;
-    default: st.bind_null(i); break;
+    case ValueType::kInteger:
+      st.bind(i, v.i);
+      break;
+    case ValueType::kReal:
+      st.bind(i, v.d);
+      break;
+    case ValueType::kText:
+      st.bind(i, v.s);
+      break;
+    default:
+      st.bind_null(i);
+      break;
   }
 }
 
@@ -421,7 +439,8 @@ void check_motopt_database(sqlite3* db, const std::string& path) {
     while (st.step()) meta[st.text(0)] = st.text(1);
   }
   if (meta["application"] != kApplication)
-    throw InputError(bad + (meta.count("application") ? " (application '" + meta["application"] + "')" : " (no application in meta)"));
+    throw InputError(bad + (meta.count("application") ? " (application '" + meta["application"] + "')"
+                                                      : " (no application in meta)"));
   const std::string& v = meta["schema_version"];
   if (v != std::to_string(kSchemaVersion))
     throw InputError(path + ": schema version " + (v.empty() ? "missing" : v) + ", this motopt reads " +
@@ -451,6 +470,10 @@ Database Database::open(const std::string& path, bool create) {
   Database db(raw, path);  // closes the handle if anything below throws
   if (rc != SQLITE_OK) fail(raw, rc, path, "cannot open");
   sqlite3_extended_result_codes(raw, 1);
+  // A double-quoted name that is no column is an error, not a string literal: `"motion.npj"` in a
+  // query of a database whose studies never swept it must not silently read as the text.
+  check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_DQS_DML, 0, nullptr), path, "disable double-quoted strings");
+  check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_DQS_DDL, 0, nullptr), path, "disable double-quoted strings");
   check(raw, sqlite3_busy_timeout(raw, kBusyTimeoutMs), path, "busy timeout");
   exec(raw, "PRAGMA foreign_keys = ON", path);
   const bool writable = sqlite3_db_readonly(raw, "main") == 0;
@@ -513,6 +536,7 @@ void Database::ensure_swept_columns(const study::Study& s) {
     Statement st(db_, "PRAGMA table_info(cases)", path_);
     while (st.step()) existing[lower(st.text(1))] = st.text(1);
   }
+  std::vector<std::string> added;
   for (const auto& field : s.swept_fields) {
     if (field.empty() || field.find('\0') != std::string::npos)
       throw InputError(s.file + ": swept field '" + field + "': not a usable column name");
@@ -528,21 +552,31 @@ void Database::ensure_swept_columns(const study::Study& s) {
     // No type: values keep the storage class they are bound with (INTEGER, REAL or TEXT).
     exec(db_, "ALTER TABLE cases ADD COLUMN " + quote_identifier(field), path_);
     existing[lower(field)] = field;
-    // Cases stored before hold the field too (its base value): fill it from their resolved TOML.
-    std::vector<std::pair<int64_t, SqlValue>> fill;
-    {
-      Statement st(db_, "SELECT id, case_toml FROM cases", path_);
-      while (st.step()) {
-        SqlValue v = value_at_path(parse_or_null(st.text(1)), field);
-        if (v.type != ValueType::kNull) fill.emplace_back(st.integer(0), std::move(v));
-      }
+    added.push_back(field);
+  }
+  if (added.empty()) return;
+  // Cases stored before hold the new fields too (their base values): fill them in from each
+  // case's resolved TOML, read once.
+  std::string set_sql;
+  for (size_t k = 0; k < added.size(); ++k)
+    set_sql += (k ? ", " : "") + quote_identifier(added[k]) + " = ?" + std::to_string(k + 1);
+  const int id_param = static_cast<int>(added.size()) + 1;
+  std::vector<std::pair<int64_t, std::vector<SqlValue>>> fill;  // read all first, then write
+  {
+    Statement st(db_, "SELECT id, case_toml FROM cases", path_);
+    while (st.step()) {
+      const std::optional<toml::table> doc = parse_or_null(st.text(1));
+      if (!doc) continue;
+      std::vector<SqlValue> values;
+      for (const auto& field : added) values.push_back(value_at_path(doc, field));
+      fill.emplace_back(st.integer(0), std::move(values));
     }
-    Statement up(db_, "UPDATE cases SET " + quote_identifier(field) + " = ?1 WHERE id = ?2", path_);
-    for (const auto& [id, v] : fill) {
-      bind_value(up, 1, v);
-      up.bind(2, id).run();
-      up.reset();
-    }
+  }
+  Statement up(db_, "UPDATE cases SET " + set_sql + " WHERE id = ?" + std::to_string(id_param), path_);
+  for (const auto& [id, values] : fill) {
+    for (size_t k = 0; k < values.size(); ++k) bind_value(up, static_cast<int>(k) + 1, values[k]);
+    up.bind(id_param, id).run();
+    up.reset();
   }
 }
 
@@ -583,10 +617,16 @@ void Database::register_cases(int64_t study_id, const study::Study& s) {
     link.reset();
     if (update) {
       // Fields the case's grid does not sweep hold the case's (base) value of that field.
-      const std::optional<toml::table> doc = parse_or_null(c.case_toml);
+      std::optional<toml::table> doc;
+      bool parsed = false;
       for (size_t k = 0; k < s.swept_fields.size(); ++k) {
         const auto it = values.find(s.swept_fields[k]);
-        bind_value(*update, static_cast<int>(k) + 1, it != values.end() ? it->second : value_at_path(doc, s.swept_fields[k]));
+        if (it != values.end()) {
+          bind_value(*update, static_cast<int>(k) + 1, it->second);
+          continue;
+        }
+        if (!parsed) doc = parse_or_null(c.case_toml), parsed = true;
+        bind_value(*update, static_cast<int>(k) + 1, value_at_path(doc, s.swept_fields[k]));
       }
       update->bind(id_param, id).run();
       update->reset();
@@ -623,8 +663,9 @@ void Database::mark_pending(const std::string& hash) {
   if (sqlite3_changes(db_) == 0) throw std::logic_error(path_ + ": mark_pending: no case with hash " + hash);
 }
 
-void Database::record_result(const std::string& hash, const solver::SolveResult& r, const std::vector<std::string>& joints,
-                             int npj, const std::string& warm_start_from, double wall_seconds) {
+void Database::record_result(const std::string& hash, const solver::SolveResult& r,
+                             const std::vector<std::string>& joints, int npj, const std::string& warm_start_from,
+                             double wall_seconds) {
   Transaction tx(db_, path_);
   const int64_t id = case_id(db_, path_, hash);
   for (const char* table : {"results", "iterations", "trajectories"}) {
@@ -642,14 +683,19 @@ void Database::record_result(const std::string& hash, const solver::SolveResult&
     by_family[problem::family_name(static_cast<Family>(f))] = {{"at_instants", num(vi)}, {"dense", num(vd)}};
   }
   {
-    Statement st(db_,
-                 "INSERT INTO results (case_id, ipopt_status, status_code, optimal, iterations, energy, objective, tf, "
-                 "primal_infeasibility, dual_infeasibility, violation_instants, violation_dense, violations_json, "
-                 "time_total, time_ipopt, time_evaluations, evaluations, n_variables, n_constraints, jacobian_nonzeros) "
-                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20)",
-                 path_);
+    Statement st(
+        db_,
+        "INSERT INTO results (case_id, ipopt_status, status_code, optimal, iterations, energy, objective, tf, "
+        "primal_infeasibility, dual_infeasibility, violation_instants, violation_dense, violations_json, "
+        "time_total, time_ipopt, time_evaluations, evaluations, n_variables, n_constraints, jacobian_nonzeros) "
+        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20)",
+        path_);
     st.bind(1, id).bind(2, r.status).bind(3, r.status_code).bind(4, r.optimal).bind(5, r.iterations);
-    st.bind(6, r.energy).bind(7, r.objective).bind(8, r.tf).bind(9, r.primal_infeasibility).bind(10, r.dual_infeasibility);
+    st.bind(6, r.energy)
+        .bind(7, r.objective)
+        .bind(8, r.tf)
+        .bind(9, r.primal_infeasibility)
+        .bind(10, r.dual_infeasibility);
     st.bind(11, worst_instants).bind(12, worst_dense).bind(13, by_family.dump());
     st.bind(14, r.time_total).bind(15, r.time_ipopt).bind(16, r.time_evaluations).bind(17, r.evaluations);
     st.bind(18, r.n).bind(19, r.m).bind(20, r.nnz_jacobian).run();
@@ -674,10 +720,11 @@ void Database::record_result(const std::string& hash, const solver::SolveResult&
     st.bind(6, json_array(r.z_L)).bind(7, json_array(r.z_U)).bind(8, json_array(r.lambda)).run();
   }
   {
-    Statement st(db_,
-                 "UPDATE cases SET status = 'done', reason = NULL, warm_start_from = ?2, finished_at = ?3, wall_time = ?4 "
-                 "WHERE id = ?1",
-                 path_);
+    Statement st(
+        db_,
+        "UPDATE cases SET status = 'done', reason = NULL, warm_start_from = ?2, finished_at = ?3, wall_time = ?4 "
+        "WHERE id = ?1",
+        path_);
     st.bind(1, id).bind_or_null(2, warm_start_from).bind(3, now_utc()).bind(4, wall_seconds).run();
   }
   tx.commit();
@@ -690,10 +737,11 @@ void Database::record_failure(const std::string& hash, const std::string& reason
     Statement del(db_, std::string("DELETE FROM ") + table + " WHERE case_id = ?1", path_);
     del.bind(1, id).run();
   }
-  Statement st(db_,
-               "UPDATE cases SET status = 'failed', reason = ?2, warm_start_from = NULL, finished_at = ?3, wall_time = ?4 "
-               "WHERE id = ?1",
-               path_);
+  Statement st(
+      db_,
+      "UPDATE cases SET status = 'failed', reason = ?2, warm_start_from = NULL, finished_at = ?3, wall_time = ?4 "
+      "WHERE id = ?1",
+      path_);
   st.bind(1, id).bind(2, reason).bind(3, now_utc()).bind(4, wall_seconds).run();
   tx.commit();
 }
@@ -768,7 +816,8 @@ QueryTable Database::query(const std::string& sql) {
           }
           default: {
             const auto* p = sqlite3_column_text(raw, c);
-            row.emplace_back(std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(raw, c))));
+            row.emplace_back(
+                std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(raw, c))));
             types.push_back(ValueType::kText);
           }
         }
@@ -786,9 +835,10 @@ QueryTable Database::query(const std::string& sql) {
 std::vector<StudySummary> Database::study_summaries() {
   std::vector<StudySummary> out;
   {
-    Statement st(db_,
-                 "SELECT id, name, file, description, started_at, motopt_version, git_commit, host FROM studies ORDER BY id",
-                 path_);
+    Statement st(
+        db_,
+        "SELECT id, name, file, description, started_at, motopt_version, git_commit, host FROM studies ORDER BY id",
+        path_);
     while (st.step()) {
       StudySummary s;
       s.id = st.integer(0);
@@ -801,13 +851,13 @@ std::vector<StudySummary> Database::study_summaries() {
                       "SELECT c.status, count(DISTINCT c.id) FROM study_cases sc JOIN cases c ON c.id = sc.case_id "
                       "WHERE sc.study_id = ?1 GROUP BY c.status",
                       path_);
-  Statement by_grid(db_,
-                    "SELECT grid, count(*) FROM study_cases WHERE study_id = ?1 GROUP BY grid ORDER BY min(study_index)",
-                    path_);
-  Statement done(db_,
-                 "SELECT r.optimal, r.energy, r.iterations, r.time_total FROM results r JOIN cases c ON c.id = r.case_id "
-                 "WHERE c.status = 'done' AND c.id IN (SELECT case_id FROM study_cases WHERE study_id = ?1)",
-                 path_);
+  Statement by_grid(
+      db_, "SELECT grid, count(*) FROM study_cases WHERE study_id = ?1 GROUP BY grid ORDER BY min(study_index)", path_);
+  Statement done(
+      db_,
+      "SELECT r.optimal, r.energy, r.iterations, r.time_total FROM results r JOIN cases c ON c.id = r.case_id "
+      "WHERE c.status = 'done' AND c.id IN (SELECT case_id FROM study_cases WHERE study_id = ?1)",
+      path_);
   for (auto& s : out) {
     by_status.bind(1, s.id);
     while (by_status.step()) {
@@ -835,8 +885,10 @@ std::vector<StudySummary> Database::study_summaries() {
 }
 
 StoredCase Database::find_case(const std::string& key) {
-  const bool digits = !key.empty() && std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isdigit(c); });
-  const bool hex = !key.empty() && std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isxdigit(c); });
+  const bool digits =
+      !key.empty() && std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isdigit(c); });
+  const bool hex =
+      !key.empty() && std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isxdigit(c); });
   const bool prefix = hex && key.size() >= kMinHashPrefix;
   if (!digits && !prefix)
     throw InputError(path_ + ": case '" + key + "': expected a case id or at least " + std::to_string(kMinHashPrefix) +

@@ -57,8 +57,8 @@ struct StoredCase {
   struct Trajectory {
     std::vector<std::string> joints;  // model order when it was solved
     int npj = 0;
-    double tf = 0;                    // s
-    std::vector<double> x;            // the optimal variables (MotionProblem layout)
+    double tf = 0;          // s
+    std::vector<double> x;  // the optimal variables (MotionProblem layout)
   };
   std::optional<Trajectory> trajectory;
 };

@@ -272,7 +272,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
     }
     running.clear();
   }
-  progress(true);
+  if (summary.stopped_by_signal || todo.empty()) progress(true);
   if (o.progress && tty) std::fprintf(stderr, "\n");
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);

@@ -134,8 +134,15 @@ Study load_study(const std::string& path) {
     s << in.rdbuf();
     st.text = s.str();
   }
-  const toml::table doc = tu::parse_file(path);
-  tu::check_keys(path, doc, "", {"name", "description", "base", "max_cases", "grid"});
+  toml::table doc = tu::parse_file(path);
+  if (!doc.contains("base") && doc.contains("robot")) {
+    // A case file is a study of one case: itself.
+    toml::table one{{"base", std::filesystem::path(path).filename().string()}};
+    if (auto n = doc.get_as<std::string>("name")) one.insert("name", n->get());
+    if (auto d = doc.get_as<std::string>("description")) one.insert("description", d->get());
+    doc = one;
+  }
+  tu::check_keys(path, doc, "", {"name", "description", "base", "set", "max_cases", "grid"});
   st.name = tu::get_string_or(path, doc, "", "name", std::filesystem::path(path).stem().string());
   st.description = tu::get_string_or(path, doc, "", "description", "");
   const long long max_cases = tu::get_integer_or(path, doc, "", "max_cases", kDefaultMaxCases);
@@ -165,6 +172,17 @@ Study load_study(const std::string& path) {
   }
   // Validate the base itself first: its errors name its own file.
   problem::parse_case(base, base_file, "");
+  // Fixed changes to the base for every case of the study: set = { "dotted.key" = value, … }.
+  if (const toml::node* sn = doc.get("set")) {
+    const toml::table* st_set = sn->as_table();
+    if (!st_set) throw InputError(tu::where(path, sn, "set") + ": expected a table { \"dotted.key\" = value }");
+    for (const auto& [k, v] : *st_set) problem::set_path(base, std::string(k.str()), v, tu::where(path, &v, "set." + std::string(k.str())));
+    try {
+      problem::parse_case(base, base_file, "");
+    } catch (const InputError& e) {
+      throw InputError(tu::where(path, sn, "set") + ": " + e.what());
+    }
+  }
 
   const toml::array* grids = nullptr;
   if (const toml::node* g = doc.get("grid")) {

@@ -5,6 +5,7 @@
 //   name = "friction"                    # optional, default: file stem
 //   description = "..."
 //   base = "kick.toml"                   # a case file (relative to the study), or an inline [base] table
+//   set = { "motion.npj" = 7 }           # optional fixed changes to the base for every case
 //   max_cases = 1000                     # optional limit (default 10000)
 //   [[grid]]                             # one or more named grids, each a Cartesian product
 //   name = "ud"
@@ -45,7 +46,7 @@ struct Study {
   std::vector<StudyCase> cases;
 };
 
-/// Reads and expands a study file; every case is parsed and validated (so a bad value in an axis
+/// Reads and expands a study file (a case file is a study of that one case); every case is parsed and validated (so a bad value in an axis
 /// is reported before anything runs). Throws InputError naming the file, the line and the key.
 Study load_study(const std::string& path);
 

@@ -1,0 +1,52 @@
+#!/usr/bin/python3
+"""Energy against each swept axis of every grid of a results database.
+
+For each grid and each axis it sweeps, one figure: the energy of eq. (20) of the done cases
+against that axis, one curve per combination of the grid's other axes (fields zipped together
+count as one axis). Filled markers: Ipopt found an optimal solution; hollow: it stopped otherwise.
+
+    /usr/bin/python3 analysis/plot_energy.py results/friction.sqlite [--out DIR] [--study NAME]
+"""
+import argparse
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+import motopt_results as mr  # noqa: E402
+
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("db", help="results database (.sqlite)")
+    p.add_argument("--out", help="output directory (default: <db dir>/<db stem>_figures)")
+    p.add_argument("--study", help="only this study (by name)")
+    a = p.parse_args()
+    conn = mr.connect(a.db)
+    out = a.out or mr.default_out_dir(a.db)
+    written = 0
+    for grid in mr.load_grids(conn, a.study):
+        groups = grid.groups()
+        done = [c for c in grid.cases if c["status"] == "done" and c["energy"] is not None]
+        if not groups or not done:
+            continue
+        for group in groups:
+            others = [g for g in groups if g is not group]
+            fig, ax = plt.subplots(figsize=(7, 4.5))
+            all_x = [c["fields"].get(group[0]) for c in done]
+            mr.plot_metric(ax, grid, group, "energy", others, "energy (J)", all_x)
+            missing = len(grid.cases) - len(done)
+            ax.set_title(f"{grid.title()}: energy against {group[0]}"
+                         + (f"\n({missing} case(s) without a result not shown)" if missing else ""), fontsize=10)
+            fig.tight_layout()
+            mr.save(fig, out, f"energy_{mr.safe_name(grid.study)}_{mr.safe_name(grid.name)}_{mr.safe_name(group[0])}.png")
+            plt.close(fig)
+            written += 1
+    if written == 0:
+        print("no grid with a swept axis and a done case with an energy: nothing to plot")
+
+
+if __name__ == "__main__":
+    main()
