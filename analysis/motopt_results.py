@@ -143,20 +143,32 @@ def group_label(group):
     return group[0] if len(group) == 1 else f"{group[0]} (with {', '.join(group[1:])})"
 
 
+def is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def order_key(v):
+    """Sorts numbers by value before anything else by its text."""
+    return (0, v) if is_number(v) else (1, str(v))
+
+
 def sort_values(values):
-    """Numbers in increasing order, then anything else in text order."""
-    nums = sorted({v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)})
-    rest = sorted({_key(v) for v in values if not (isinstance(v, (int, float)) and not isinstance(v, bool))}, key=str)
-    return nums + rest
+    """The distinct values, numbers in increasing order, then anything else in text order."""
+    return sorted({_key(v) for v in values}, key=order_key)
 
 
 def numeric(values):
-    return all(isinstance(v, (int, float)) and not isinstance(v, bool) and v is not None for v in values)
+    return all(is_number(v) for v in values)
 
 
 def use_log_scale(values):
     """Logarithmic axis for positive numbers spanning at least two decades (e.g. a logspace axis)."""
     return numeric(values) and len(values) > 1 and min(values) > 0 and max(values) / min(values) >= 100.0
+
+
+def figure_name(kind, grid, *fields):
+    """kind_<study>_<grid>_<field>[_<field>].png"""
+    return "_".join([kind, safe_name(grid.study), safe_name(grid.name)] + [safe_name(f) for f in fields]) + ".png"
 
 
 def safe_name(text):
@@ -196,13 +208,14 @@ def curves(grid, group, metric, others):
         for g in others:
             text = f"{names[g[0]]} = {value_text(c['fields'].get(g[0]))}"
             if len(g) > 1:
-                text += " (" + ", ".join(f"{names[f]} = {value_text(c['fields'].get(f))}" for f in g[1:]) + ")"
+                partners = (f"{names[f]} = {value_text(c['fields'].get(f))}" for f in g[1:])
+                text += " (" + ", ".join(partners) + ")"
             parts.append(text)
         return ", ".join(parts) or grid.name
 
     ordered = OrderedDict()
-    for k in sorted(points, key=lambda k: [(0, x) if isinstance(x, (int, float)) else (1, str(x)) for x in k]):
-        ordered[label(first[k])] = sorted(points[k], key=lambda p: (0, p[0]) if isinstance(p[0], (int, float)) else (1, str(p[0])))
+    for k in sorted(points, key=lambda k: [order_key(x) for x in k]):
+        ordered[label(first[k])] = sorted(points[k], key=lambda p: order_key(p[0]))
     return ordered
 
 

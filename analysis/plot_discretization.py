@@ -17,7 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import motopt_results as mr  # noqa: E402
 
-DISCRETIZATION_FIELDS = ("motion.npj", "discretization.constraint_instants", "discretization.integration_points")
+DISCRETIZATION_FIELDS = ("motion.npj", "discretization.constraint_instants",
+                         "discretization.integration_points")
 
 
 def main():
@@ -45,7 +46,7 @@ def main():
             mr.plot_metric(axes[1], grid, xgroup, "time_total", others, "total time (s)", all_x, legend=False)
             fig.suptitle(f"{grid.title()}: iterations and time against {x_field}", fontsize=10)
             fig.tight_layout()
-            mr.save(fig, out, f"discretization_{mr.safe_name(grid.study)}_{mr.safe_name(grid.name)}_{mr.safe_name(x_field)}.png")
+            mr.save(fig, out, mr.figure_name("discretization", grid, x_field))
             plt.close(fig)
             written += 1
     if written == 0:

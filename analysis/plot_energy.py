@@ -38,10 +38,10 @@ def main():
             all_x = [c["fields"].get(group[0]) for c in done]
             mr.plot_metric(ax, grid, group, "energy", others, "energy (J)", all_x)
             missing = len(grid.cases) - len(done)
-            ax.set_title(f"{grid.title()}: energy against {group[0]}"
-                         + (f"\n({missing} case(s) without a result not shown)" if missing else ""), fontsize=10)
+            note = f"\n({missing} case(s) without a result not shown)" if missing else ""
+            ax.set_title(f"{grid.title()}: energy against {group[0]}{note}", fontsize=10)
             fig.tight_layout()
-            mr.save(fig, out, f"energy_{mr.safe_name(grid.study)}_{mr.safe_name(grid.name)}_{mr.safe_name(group[0])}.png")
+            mr.save(fig, out, mr.figure_name("energy", grid, group[0]))
             plt.close(fig)
             written += 1
     if written == 0:

@@ -71,7 +71,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("db", help="results database (.sqlite)")
     p.add_argument("case", help="case id, or at least 6 hex digits of its hash")
-    p.add_argument("--frames", type=int, default=6, help="instants drawn, evenly spaced over [0, tf] (default 6)")
+    p.add_argument("--frames", type=int, default=6,
+                   help="instants drawn, evenly spaced over [0, tf] (default 6)")
     p.add_argument("--rate", type=float, default=50.0, help="export sample rate, Hz (default 50)")
     p.add_argument("--trace", action="append", default=[], metavar="LINK",
                    help="draw the whole path of this link's origin in every frame (repeatable)")
@@ -90,7 +91,8 @@ def main():
             mr.fail(f"--trace {link}: no such link (links: {', '.join(names)})")
     row = stored_case(conn, a.case)
     case = tomllib.loads(row["case_toml"]) if row else {}
-    z_floor = -case.get("contact", {}).get("z_surf", 0.0) if case.get("contact", {}).get("enabled", True) else None
+    contact = case.get("contact", {})
+    z_floor = -contact.get("z_surf", 0.0) if contact.get("enabled", True) else None
 
     index = {n: k for k, n in enumerate(names)}
     segments = [(index[parents[n]], index[n]) for n in names if parents.get(n) in index]
@@ -143,7 +145,8 @@ def main():
     chars = int(fig.get_figwidth() * 13)  # ≈ characters per line at fontsize 9
     fig.suptitle("\n".join(textwrap.fill(line, chars) for line in title.split("\n")), fontsize=9)
     fig.tight_layout()
-    out = a.out or os.path.join(mr.default_out_dir(a.db), f"filmstrip_{row['id'] if row else mr.safe_name(a.case)}.png")
+    stem = f"filmstrip_{row['id'] if row else mr.safe_name(a.case)}.png"
+    out = a.out or os.path.join(mr.default_out_dir(a.db), stem)
     if os.path.dirname(out):
         os.makedirs(os.path.dirname(out), exist_ok=True)
     fig.savefig(out, dpi=130)

@@ -102,12 +102,14 @@ def main():
             for c in grid.cases:
                 k = tuple(mr._key(c["fields"].get(g[0])) for g in rest)
                 panels.setdefault(k, []).append(c)
-            keys = sorted(panels, key=lambda k: [(0, v) if isinstance(v, (int, float)) else (1, str(v)) for v in k])
+            keys = sorted(panels, key=lambda k: [mr.order_key(v) for v in k])
             if len(keys) > MAX_PANELS:
-                print(f"{grid.title()}: {len(keys)} combinations of the other axes, drawing the first {MAX_PANELS}")
+                print(f"{grid.title()}: {len(keys)} combinations of the other axes, "
+                      f"drawing the first {MAX_PANELS}")
                 keys = keys[:MAX_PANELS]
+            known = list(STATUS_COLOURS)
             cats = sorted({category(c) for k in keys for c in panels[k]},
-                          key=lambda s: (list(STATUS_COLOURS).index(s) if s in STATUS_COLOURS else len(STATUS_COLOURS), s))
+                          key=lambda s: (known.index(s) if s in known else len(known), s))
             extra = {}
             cmap = ListedColormap([colour_of(s, extra) for s in cats])
             cols = min(len(keys), 3)
@@ -117,8 +119,8 @@ def main():
             w = min(5.5, 1.2 + 0.45 * nx)
             h = min(5.0, 1.2 + 0.4 * ny)
             legend_rows = (len(cats) + 1) // 2
-            fig, axes = plt.subplots(rows, cols, figsize=(max(MIN_WIDTH, w * cols + 0.5), h * rows + 0.9 + 0.2 * legend_rows),
-                                     squeeze=False)
+            size = (max(MIN_WIDTH, w * cols + 0.5), h * rows + 0.9 + 0.2 * legend_rows)
+            fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False)
             labelled = nx * ny <= MAX_LABELLED_CELLS
             names = mr.short_names([g[0] for g in rest])
             for n, k in enumerate(keys):
@@ -127,7 +129,8 @@ def main():
                 ax.imshow(np.ma.masked_invalid(m), cmap=cmap, vmin=-0.5, vmax=len(cats) - 0.5, origin="lower",
                           aspect="auto", interpolation="nearest")
                 ax.set_xticks(range(len(xs)))
-                ax.set_xticklabels([mr.value_text(v) for v in xs], rotation=45 if len(xs) > 6 else 0, fontsize=8)
+                ax.set_xticklabels([mr.value_text(v) for v in xs], rotation=45 if len(xs) > 6 else 0,
+                                   fontsize=8)
                 ax.set_xlabel(mr.group_label(xg), fontsize=8)
                 if yg:
                     ax.set_yticks(range(len(ys)))
@@ -136,17 +139,17 @@ def main():
                 else:
                     ax.set_yticks([])
                 if rest:
-                    ax.set_title(", ".join(f"{names[g[0]]} = {mr.value_text(v)}" for g, v in zip(rest, k)), fontsize=8)
+                    ax.set_title(", ".join(f"{names[g[0]]} = {mr.value_text(v)}" for g, v in zip(rest, k)),
+                                 fontsize=8)
             for n in range(len(keys), rows * cols):
                 axes[n // cols][n % cols].axis("off")
             handles = [Patch(facecolor=colour_of(s, extra), edgecolor="0.5", label=s) for s in cats]
-            fig.legend(handles=handles, loc="lower center", ncol=min(2, len(handles)), fontsize=7, frameon=False)
-            fig.suptitle(f"{grid.title()}: Ipopt status" + (" (cells: iterations)" if labelled else ""), fontsize=10)
+            fig.legend(handles=handles, loc="lower center", ncol=min(2, len(handles)), fontsize=7,
+                       frameon=False)
+            fig.suptitle(f"{grid.title()}: Ipopt status" + (" (cells: iterations)" if labelled else ""),
+                         fontsize=10)
             fig.tight_layout(rect=(0, (0.2 * legend_rows + 0.1) / fig.get_figheight(), 1, 1))
-            name = f"status_{mr.safe_name(grid.study)}_{mr.safe_name(grid.name)}_{mr.safe_name(xg[0])}"
-            if yg:
-                name += f"_{mr.safe_name(yg[0])}"
-            mr.save(fig, out, name + ".png")
+            mr.save(fig, out, mr.figure_name("status", grid, xg[0], *([yg[0]] if yg else [])))
             plt.close(fig)
             written += 1
     if written == 0:

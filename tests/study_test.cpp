@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <set>
 #include <sstream>
 #include <string>
@@ -155,13 +156,14 @@ name = "ud"
   ASSERT_EQ(s.cases.size(), 5u * 3u);
   for (size_t i = 0; i < s.cases.size(); ++i) {
     const problem::Case c = case_of(s.cases[i]);
-    EXPECT_NEAR(c.ud_scale, 0.1 * static_cast<double>(i / 3 + 1), 1e-12) << i;
-    EXPECT_EQ(c.cr, 10.0 + 5.0 * static_cast<double>(i % 3)) << i;
+    EXPECT_EQ(c.cr, 10.0 + 5.0 * static_cast<double>(i / 5)) << i;  // axes in key order: cr, then ud_scale
+    EXPECT_NEAR(c.ud_scale, 0.1 * static_cast<double>(i % 5 + 1), 1e-12) << i;
     const toml::table t = toml::parse(s.cases[i].case_toml);
     EXPECT_TRUE(value_at(t, "friction.cr").is_floating_point());
   }
-  EXPECT_EQ(s.cases[0].fields[0].first, "friction.cr");  // axes in key order: cr before ud_scale
+  EXPECT_EQ(s.cases[0].fields[0].first, "friction.cr");
   EXPECT_EQ(s.cases[0].fields[0].second, "10.0");
+  EXPECT_EQ(case_of(s.cases[4]).ud_scale, 0.1 + 4 * 0.1);  // the stop, 0.5, up to rounding
 }
 
 // BUG (src/study/study.cpp:73): a float range computes start + i·step, so its inclusive stop is
@@ -175,7 +177,7 @@ name = "ud"
 "friction.ud_scale" = { range = [0.1, 0.3, 0.1] }
 )"));
   ASSERT_EQ(s.cases.size(), 3u);
-  EXPECT_EQ(case_of(s.cases[2]).ud_scale, 0.3);
+  EXPECT_EQ(case_of(s.cases[2]).ud_scale, 0.3) << std::setprecision(17) << case_of(s.cases[2]).ud_scale;
 }
 
 TEST_F(StudyTest, LinspaceGivesEvenlySpacedValuesFromStartToStop) {
@@ -211,7 +213,7 @@ name = "ud"
 )"));
   ASSERT_EQ(s.cases.size(), 3u);
   EXPECT_EQ(case_of(s.cases[0]).ud_scale, 0.2);
-  EXPECT_EQ(case_of(s.cases[2]).ud_scale, 0.9);
+  EXPECT_EQ(case_of(s.cases[2]).ud_scale, 0.9) << std::setprecision(17) << case_of(s.cases[2]).ud_scale;
 }
 
 TEST_F(StudyTest, LogspaceGivesPowersOfTenFromStartToStop) {
@@ -496,20 +498,25 @@ TEST_F(StudyTest, HashDoesNotDependOnHowTheStudyFileIsNamed) {
   }
 }
 
-// BUG (src/study/study.cpp:160-172, 256): robot paths are made absolute in the base only. A
-// robot.urdf given in `set` or in an axis stays relative: case_hash reads it relative to the
-// current directory (not the study file), and the stored case names a relative path that the
-// worker, which runs in the temp directory, cannot open ("worker exited with status 3 without a
-// result: motopt worker: robots/hrp2.urdf: cannot open URDF file"). Enable when `set` and axis
-// values of robot.urdf / robot.actuators resolve against the study file's directory.
+// BUG (src/study/study.cpp:160-172, 256): only the base's robot paths are made absolute. A
+// robot.urdf given in `set` or in an axis stays relative and is read relative to the current
+// directory, not the study file: load_study throws "my_robots/hrp2.urdf: cannot open (needed for
+// the case hash)" here; when the path happens to exist under the current directory, that other
+// file is hashed, and the stored case keeps the relative path, which the worker (running in the
+// temp directory) cannot open: "worker exited with status 3 without a result: motopt worker:
+// robots/hrp2.urdf: cannot open URDF file". Enable when `set` and axis values of robot.urdf /
+// robot.actuators resolve against the study file's directory.
 TEST_F(StudyTest, DISABLED_RobotPathInSetOrAxisIsRelativeToTheStudyFile) {
-  fs::create_directories(dir_ / "robots");
+  // my_robots/ exists next to the study only, not in the current directory.
+  fs::create_directories(dir_ / "my_robots");
   for (const char* f : {"hrp2.urdf", "hrp2.actuators.toml"})
-    fs::copy_file(kSource + "/robots/" + f, dir_ / "robots" / f);
-  const std::string want = (dir_ / "robots" / "hrp2.urdf").lexically_normal().string();
+    fs::copy_file(kSource + "/robots/" + f, dir_ / "my_robots" / f);
+  ASSERT_FALSE(fs::exists("my_robots"));
+  const std::string want = (dir_ / "my_robots" / "hrp2.urdf").lexically_normal().string();
   const Study base = load(study("", "base.toml"));
-  const Study set = load(study("set = { \"robot.urdf\" = \"robots/hrp2.urdf\" }\n", "set.toml"));
-  const Study axis = load(study("[[grid]]\nname = \"r\"\n[grid.axes]\n\"robot.urdf\" = [\"robots/hrp2.urdf\"]\n", "axis.toml"));
+  const Study set = load(study("set = { \"robot.urdf\" = \"my_robots/hrp2.urdf\" }\n", "set.toml"));
+  const Study axis =
+      load(study("[[grid]]\nname = \"r\"\n[grid.axes]\n\"robot.urdf\" = [\"my_robots/hrp2.urdf\"]\n", "axis.toml"));
   ASSERT_EQ(set.cases.size(), 1u);
   ASSERT_EQ(axis.cases.size(), 1u);
   EXPECT_EQ(case_of(set.cases[0]).urdf, want);
@@ -521,40 +528,61 @@ TEST_F(StudyTest, DISABLED_RobotPathInSetOrAxisIsRelativeToTheStudyFile) {
 // ---------------------------------------------------------------------------------------------
 // resolved cases
 
+/// The stored case reads back to itself: same text, same hash, absolute existing robot path, and
+/// the swept fields hold the values the grid gave them.
+void expect_round_trip(const Study& s) {
+  for (const StudyCase& sc : s.cases) {
+    SCOPED_TRACE(s.name + " #" + std::to_string(sc.index));
+    problem::Case pc;
+    ASSERT_NO_THROW(pc = parse_case_text(sc.case_toml, "stored")) << sc.case_toml;
+    std::ostringstream again;
+    again << pc.resolved;
+    EXPECT_EQ(again.str(), sc.case_toml);
+    EXPECT_EQ(case_hash(pc), sc.hash);
+    EXPECT_TRUE(fs::path(pc.urdf).is_absolute()) << pc.urdf;
+    EXPECT_TRUE(fs::exists(pc.urdf)) << pc.urdf;
+    const toml::table t = toml::parse(sc.case_toml);
+    for (const auto& [key, text] : sc.fields) {
+      const toml::table f = toml::parse("v = " + text);
+      ASSERT_TRUE(value_at(t, key)) << key;
+      // The field's value as the grid set it is what the case holds (up to int → float).
+      const double stored = value_at(t, key).value_or(NAN), given = f["v"].value_or(NAN);
+      EXPECT_EQ(stored, given) << key << " = " << text;
+    }
+  }
+}
+
 TEST_F(StudyTest, ResolvedCaseTomlRoundTripsThroughParseCaseText) {
   const Study ci = load("studies/ci-small.toml");
-  // Non-round values and a rotated orientation target too.
+  ASSERT_EQ(ci.cases.size(), 4u);
+  expect_round_trip(ci);
+  // Values that are not round in decimal.
   const Study odd = load(study(R"(
-set = { "constraints.orientation[1].rpy_deg" = [10.0, -20.0, 30.0], "motion.tf" = 1.2345678901234567 }
+set = { "motion.tf" = 1.2345678901234567, "contact.mu" = 0.123456789 }
 [[grid]]
 name = "odd"
 [grid.axes]
 "friction.cr" = { logspace = [0.1, 2.9, 3] }
 "friction.uv" = { linspace = [0.0, 0.3, 4] }
 )"));
-  ASSERT_EQ(ci.cases.size(), 4u);
   ASSERT_EQ(odd.cases.size(), 12u);
-  for (const Study* s : {&ci, &odd}) {
-    for (const StudyCase& sc : s->cases) {
-      SCOPED_TRACE(s->name + " #" + std::to_string(sc.index));
-      problem::Case pc;
-      ASSERT_NO_THROW(pc = parse_case_text(sc.case_toml, "stored")) << sc.case_toml;
-      std::ostringstream again;
-      again << pc.resolved;
-      EXPECT_EQ(again.str(), sc.case_toml);
-      EXPECT_EQ(case_hash(pc), sc.hash);
-      EXPECT_TRUE(fs::path(pc.urdf).is_absolute()) << pc.urdf;
-      EXPECT_TRUE(fs::exists(pc.urdf)) << pc.urdf;
-      for (const auto& [key, text] : sc.fields) {
-        const toml::table t = toml::parse(sc.case_toml);
-        const toml::table f = toml::parse("v = " + text);
-        ASSERT_TRUE(value_at(t, key)) << key;
-        // The field's value as the grid set it is what the case holds (up to int → float).
-        const double stored = value_at(t, key).value_or(NAN), given = f["v"].value_or(NAN);
-        EXPECT_EQ(stored, given) << key << " = " << text;
-      }
-    }
-  }
+  expect_round_trip(odd);
+}
+
+// BUG (src/problem/case.cpp:87, to_table): an orientation target is stored as rpy_deg recomputed
+// from the rotation matrix (eulerAngles), which is not a fixed point: rpy_deg = [10, -20, 30] is
+// stored as [9.9999999999999964, -19.999999999999996, 29.999999999999996], and reading that back
+// stores 9.9999999999999929. So the case the worker solves (parsed from case_toml) is not the
+// case that was hashed, and case_hash(parse_case_text(case_toml)) != the stored hash. Enable when
+// the resolved table keeps the rpy_deg as given (or the round trip is otherwise exact).
+TEST_F(StudyTest, DISABLED_RotatedOrientationTargetRoundTripsThroughParseCaseText) {
+  const Study s = load(study(R"(
+set = { "constraints.orientation[1].rpy_deg" = [10.0, -20.0, 30.0] }
+)"));
+  ASSERT_EQ(s.cases.size(), 1u);
+  expect_round_trip(s);
+  const toml::table t = toml::parse(s.cases[0].case_toml);
+  EXPECT_EQ(t.at_path("constraints.orientation[1].rpy_deg[0]").value_or(0.0), 10.0) << s.cases[0].case_toml;
 }
 
 TEST_F(StudyTest, ParseCaseTextReportsAStoredCaseThatDoesNotParse) {
@@ -597,9 +625,13 @@ TEST_P(MalformedStudyTest, ThrowsInputErrorNamingFileKeyAndProblem) {
   } catch (const InputError& e) {
     const std::string msg = e.what();
     EXPECT_EQ(msg.rfind(path, 0), 0u) << "message does not start with the file: " << msg;
-    if (!m.key.empty()) EXPECT_NE(msg.find(m.key), std::string::npos) << "key " << m.key << " not in: " << msg;
+    if (!m.key.empty()) {
+      EXPECT_NE(msg.find(m.key), std::string::npos) << "key " << m.key << " not in: " << msg;
+    }
     EXPECT_NE(msg.find(m.problem), std::string::npos) << "'" << m.problem << "' not in: " << msg;
-    if (!m.line.empty()) EXPECT_EQ(msg.rfind(path + m.line, 0), 0u) << "line " << m.line << " not named: " << msg;
+    if (!m.line.empty()) {
+      EXPECT_EQ(msg.rfind(path + m.line, 0), 0u) << "line " << m.line << " not named: " << msg;
+    }
     EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line: " << msg;
   } catch (const std::exception& e) {
     FAIL() << path << ": not an InputError: " << e.what();

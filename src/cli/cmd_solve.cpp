@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
 #include "cli/commands.hpp"
 #include "cli/output.hpp"
@@ -19,12 +20,17 @@ struct SolveCommandOptions {
   std::vector<std::string> overrides;
   std::string out_dir;
   double rate = 100.0;
+  int threads = 0;
   bool quiet = false;
 };
 
 void run_solve(const SolveCommandOptions& o) {
   if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw InputError("--rate: must be a positive number of Hz");
-  const problem::Case c = problem::load_case(o.case_file, o.overrides);
+  problem::Case c = problem::load_case(o.case_file, o.overrides);
+  if (o.threads < 0) throw InputError("--threads: must be ≥ 1");
+  // One solve alone may use every core (per-instant dynamics and Hessian columns in parallel; the
+  // result does not depend on the thread count).
+  c.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   const Model model = solver::load_case_model(c);
   solver::SolveOptions opts;
   if (!o.quiet) {
@@ -53,6 +59,7 @@ void add_solve_command(CLI::App& app) {
   sub->add_option("--set", o->overrides, "override a case key: KEY=VALUE (TOML value), repeatable");
   sub->add_option("--out", o->out_dir, "output directory (default results/<case name>)");
   sub->add_option("--rate", o->rate, "trajectory CSV sample rate, Hz")->capture_default_str();
+  sub->add_option("--threads", o->threads, "OpenMP threads (default: all cores; overrides solver.threads)");
   sub->add_flag("--quiet", o->quiet, "no progress line per Ipopt iteration");
   sub->callback([o] { run_solve(*o); });
 }

@@ -113,6 +113,8 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   weight_ = model.total_mass() * dynamics::kGravity;
 
   n_ = nq * spline_.num_params() + (c.tf_free ? 1 : 0);
+  all_joints_.resize(nq);
+  for (int k = 0; k < nq; ++k) all_joints_[k] = k;
   P_.resize(spline_.num_params(), nq);
   cq_.resize(nq), cqd_.resize(nq), cqdd_.resize(nq);
   dg_du_.resize(nq), dg_dq_.resize(nq), dg_dqd_.resize(nq), dg_dqdd_.resize(nq);
@@ -154,8 +156,7 @@ void MotionProblem::build_instants() {
 void MotionProblem::add_path_rows(std::vector<Row>& rows, int instant) const {
   const int nq = model_.nq;
   const bool at_end = instants_[instant].s < kSameInstant || instants_[instant].s > 1.0 - kSameInstant;
-  std::vector<int> all(nq);
-  for (int k = 0; k < nq; ++k) all[k] = k;
+  const std::vector<int>& all = all_joints_;
   auto related = [&](int j) {
     std::vector<int> r;
     for (int k = 0; k < nq; ++k)
@@ -208,8 +209,7 @@ void MotionProblem::build_rows() {
                        target, target, false, false, joints, 0});
     }
   }
-  std::vector<int> all(model_.nq);
-  for (int k = 0; k < model_.nq; ++k) all[k] = k;
+  const std::vector<int>& all = all_joints_;
   for (size_t p = 0; p < c_.com_positions.size(); ++p)
     for (int a = 0; a < 3; ++a) {
       if (c_.com_positions[p].axes.find("xyz"[a]) == std::string::npos) continue;
@@ -554,15 +554,14 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& s
     // Objective share: tf · w_i · g(state_i), as in objective_gradient.
     const auto& u = st.data.tau;
     Eigen::Map<Eigen::VectorXd> dg_dq(cq, nq), dg_dqd(cqd, nq), dg_dqdd(cqdd, nq);
-    Eigen::VectorXd dg_du = c_.criterion == Criterion::kEnergy ? Eigen::VectorXd(2.0 * joule_coefficient_.cwiseProduct(u) + st.qd)
-                                                               : Eigen::VectorXd(2.0 * u);
+    thread_local Eigen::VectorXd dg_du;  // scratch, sized once per thread
+    if (c_.criterion == Criterion::kEnergy) dg_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
+    else dg_du = 2.0 * u;
     dg_dq.noalias() = st.data.dtau_dq.transpose() * dg_du;
     dg_dqd.noalias() = st.data.dtau_dqd.transpose() * dg_du;
     if (c_.criterion == Criterion::kEnergy) dg_dqd += u;
     dg_dqdd.noalias() = st.data.dtau_dqdd.transpose() * dg_du;
-    std::vector<int> all(nq);
-    for (int k = 0; k < nq; ++k) all[k] = k;
-    scatter(all, sigma * tf_now * wq, true);
+    scatter(all_joints_, sigma * tf_now * wq, true);
     if (c_.tf_free) out[n_ - 1] += sigma * wq * integrand(st, c_.criterion);
   }
   for (int r : rows_at_instant_[i]) {
@@ -609,9 +608,11 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     const int t = threads > 1 ? omp_get_thread_num() : 0;
     InstantState& st = hess_states_[t];
     Eigen::VectorXd& col = hess_cols_[t];
-    std::vector<double> c1(nq), c2(nq), c3(nq);
+    thread_local std::vector<double> c1, c2, c3;
+    thread_local Eigen::MatrixXd P;
+    c1.resize(nq), c2.resize(nq), c3.resize(nq);
     const double h = kRelStep * std::max(1.0, std::abs(x[v]));
-    Eigen::MatrixXd P = P0;
+    P = P0;
     double tf1 = tf0;
     const bool is_tf = c_.tf_free && v == n_ - 1;
     if (is_tf) tf1 += h;

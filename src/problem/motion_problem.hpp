@@ -144,6 +144,7 @@ class MotionProblem {
   std::vector<int> position_link_, half_space_link_, orientation_link_;
   double weight_ = 1.0;                  // m g, N: scale of the contact rows
   int n_ = 0, nnz_ = 0;
+  std::vector<int> all_joints_;          // 0 … nq−1
 
   std::vector<InstantState> instants_;
   std::vector<double> quad_weight_;      // trapezoid weight per instant, × tf gives dt share
