@@ -1,6 +1,7 @@
 #include "solver/solve.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include <IpIpoptApplication.hpp>
@@ -64,7 +65,17 @@ bool set_option(Ipopt::IpoptApplication& app, const std::string& key, const std:
 }  // namespace
 
 Model load_case_model(const problem::Case& c) {
-  return load_model(c.urdf, c.support_link, c.actuators.empty() ? std::nullopt : std::optional<std::string>(c.actuators));
+  // Errors name the case file and its key, then what the model loader found.
+  if (!std::filesystem::exists(c.urdf)) throw InputError(c.file + ": key 'robot.urdf': no such file " + c.urdf);
+  if (!c.actuators.empty() && !std::filesystem::exists(c.actuators))
+    throw InputError(c.file + ": key 'robot.actuators': no such file " + c.actuators);
+  try {
+    return load_model(c.urdf, c.support_link, c.actuators.empty() ? std::nullopt : std::optional<std::string>(c.actuators));
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    const char* key = what.find("root link '" + c.support_link + "'") != std::string::npos ? "robot.support_link" : "robot.urdf";
+    throw InputError(c.file + ": key '" + key + "': " + what);
+  }
 }
 
 namespace {
