@@ -397,6 +397,8 @@ bool start_and_wait_first_done(Background& bg, const fs::path& db, std::vector<p
 struct SolvedRun {
   fs::path db;
   RunResult result;
+  std::map<std::string, CaseState> cases;  // right after the run (other tests may run it again)
+  long long studies = -1;                  // rows of `studies` then
 };
 
 /// ci-small with 2 workers into a fresh database.
@@ -406,6 +408,8 @@ const SolvedRun& jobs2_run() {
     s.db = fresh_dir("jobs2") / "d1.sqlite";
     s.result = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(s.db.string()) + " --quiet");
     timing("run ci-small --jobs 2 (D1, 4 cases)", s.result.wall);
+    s.cases = snapshot(s.db);
+    s.studies = count(s.db, "SELECT count(*) FROM studies");
     return s;
   }();
   return r;
@@ -423,7 +427,7 @@ const SolvedRun& jobs1_run() {
   return r;
 }
 
-/// ci-small with 1 worker, killed with SIGKILL once a case is done, then resumed with 2 workers.
+/// ci-small with 1 worker, killed with SIGKILL once a case is done (resumed_run() resumes it).
 struct KilledRun {
   fs::path db;
   bool reached_first_done = false;
@@ -432,7 +436,6 @@ struct KilledRun {
   std::vector<pid_t> survivors;            // live processes of the runner's group 2 s after the kill
   std::map<std::string, CaseState> after_kill;
   long long done_after_kill = -1, done_without_result = -1, result_without_done = -1, running_after_kill = -1;
-  RunResult resume;
 };
 
 const KilledRun& killed_run() {
@@ -459,9 +462,18 @@ const KilledRun& killed_run() {
                                   "results r WHERE r.case_id = c.id) OR EXISTS (SELECT 1 FROM trajectories t WHERE "
                                   "t.case_id = c.id))");
     k.running_after_kill = count(k.db, "SELECT count(*) FROM cases WHERE status = 'running'");
-    k.resume = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(k.db.string()) + " --quiet");
-    timing("resume ci-small --jobs 2 after SIGKILL (D2)", k.resume.wall);
     return k;
+  }();
+  return r;
+}
+
+/// killed_run() resumed with 2 workers.
+const RunResult& resumed_run() {
+  static const RunResult r = [] {
+    const KilledRun& k = killed_run();
+    RunResult res = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(k.db.string()) + " --quiet");
+    timing("resume ci-small --jobs 2 after SIGKILL (D2)", res.wall);
+    return res;
   }();
   return r;
 }
@@ -523,15 +535,19 @@ TEST(CliRunTest, RunSolvesEveryCaseIntoTheDatabase) {
     EXPECT_EQ(r[0], "Solve_Succeeded");
     EXPECT_EQ(r[1], "1");
   }
-  EXPECT_EQ(count(d1.db, "SELECT count(*) FROM cases"), 4);
-  EXPECT_EQ(count(d1.db, "SELECT count(*) FROM cases WHERE attempts = 1"), 4);
-  EXPECT_EQ(count(d1.db, "SELECT count(*) FROM studies"), 1);
+  ASSERT_EQ(d1.cases.size(), 4u);
+  for (const auto& [hash, c] : d1.cases) {
+    EXPECT_EQ(c.status, "done") << hash;
+    EXPECT_EQ(c.attempts, "1") << hash;
+    EXPECT_EQ(c.reason, "NULL") << hash;
+  }
+  EXPECT_EQ(d1.studies, 1);
 }
 
 TEST(CliRunTest, SecondRunOnTheSameDatabaseSolvesNothing) {
   const SolvedRun& d1 = jobs2_run();
   ASSERT_EQ(d1.result.exit_code, 0) << d1.result.err;
-  const auto before = snapshot(d1.db);
+  const auto& before = d1.cases;
   const long long studies = count(d1.db, "SELECT count(*) FROM studies");
   const RunResult again = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(d1.db.string()) + " --quiet");
   timing("second run ci-small on D1 (nothing to solve)", again.wall);
@@ -575,11 +591,12 @@ TEST(CliRunTest, KilledRunnerLeavesNoHalfWrittenCaseAndNoWorker) {
 TEST(CliRunTest, RunKilledHalfwayResumesToTheResultsOfAnUninterruptedRun) {
   const KilledRun& k = killed_run();
   ASSERT_TRUE(k.reached_first_done);
-  ASSERT_EQ(k.resume.exit_code, 0) << k.resume.err;
-  EXPECT_TRUE(contains(k.resume.err, "1 case(s) left running by an earlier run are pending again")) << k.resume.err;
-  EXPECT_TRUE(contains(k.resume.out, "solved " + std::to_string(4 - k.done_after_kill) + ", failed 0, interrupted 0, already done " +
+  const RunResult& resume = resumed_run();
+  ASSERT_EQ(resume.exit_code, 0) << resume.err;
+  EXPECT_TRUE(contains(resume.err, "1 case(s) left running by an earlier run are pending again")) << resume.err;
+  EXPECT_TRUE(contains(resume.out, "solved " + std::to_string(4 - k.done_after_kill) + ", failed 0, interrupted 0, already done " +
                                          std::to_string(k.done_after_kill)))
-      << k.resume.out;
+      << resume.out;
   EXPECT_EQ(count(k.db, kDone), 4);
   // The cases done before the kill were not solved again.
   const auto now = snapshot(k.db);
@@ -751,13 +768,13 @@ std::map<pid_t, std::map<int, std::string>> descriptors_of_two_workers(const fs:
   return fds;
 }
 
-// BUG (src/study/runner.cpp:112, spawn): the pipes are made without O_CLOEXEC, and a worker
-// closes only its own six ends, so the second worker started inherits the runner's write end of
-// the first worker's stdin. worker_main reads stdin to EOF, so the first worker waits (in
-// pipe_read, 0 CPU) until the second has finished: the first `jobs` cases are solved one after
-// the other (ci-small --jobs 2 takes ~4.0 s for 5.2 s of solves instead of ~2.6 s). Enable when
-// the pipes are created with pipe2(…, O_CLOEXEC) (dup2 onto 0/1/2 clears the flag).
-TEST(CliRunWorkerTest, DISABLED_NoWorkerHoldsAnotherWorkersPipes) {
+// BUG (src/study/runner.cpp:55, spawn): the pipes are made without O_CLOEXEC, and a worker closes only
+// its own six ends, so the second worker started inherits the runner's write end of the first worker's
+// stdin. worker_main reads stdin to EOF, so the first worker waits (in pipe_read, 0 CPU) until the
+// second has finished: the first `jobs` cases are solved one after the other (ci-small --jobs 2 takes
+// ~4.0 s for 5.2 s of solves instead of ~2.6 s). Enable when the pipes are created with pipe2(…,
+// O_CLOEXEC) (dup2 onto 0/1/2 clears the flag).
+TEST(CliRunWorkerTest, NoWorkerHoldsAnotherWorkersPipes) {
   const auto fds = descriptors_of_two_workers(fresh_dir("fd_pipes") / "p.sqlite");
   ASSERT_EQ(fds.size(), 2u);
   std::map<std::string, pid_t> own;  // pipe → the worker whose stdin/stdout/stderr it is
@@ -772,11 +789,11 @@ TEST(CliRunWorkerTest, DISABLED_NoWorkerHoldsAnotherWorkersPipes) {
                       << own.at(target);
 }
 
-// BUG (src/cli/cmd_study.cpp:105): the runner's lock file is opened without O_CLOEXEC, so every
-// worker holds the flock too; a runner killed with SIGKILL keeps its database locked until its
+// BUG (src/cli/cmd_study.cpp:105, run_run): the runner's lock file is opened without O_CLOEXEC, so
+// every worker holds the flock too; a runner killed with SIGKILL keeps its database locked until its
 // last worker has died (immediately with PR_SET_PDEATHSIG, but a worker that outlived it for any
 // reason would make `motopt run` refuse the database). Enable when the lock is opened O_CLOEXEC.
-TEST(CliRunWorkerTest, DISABLED_WorkersDoNotHoldTheRunnerLock) {
+TEST(CliRunWorkerTest, WorkersDoNotHoldTheRunnerLock) {
   const fs::path db = fresh_dir("fd_lock") / "k.sqlite";
   const auto fds = descriptors_of_two_workers(db);
   ASSERT_EQ(fds.size(), 2u);

@@ -156,20 +156,21 @@ name = "ud"
   ASSERT_EQ(s.cases.size(), 5u * 3u);
   for (size_t i = 0; i < s.cases.size(); ++i) {
     const problem::Case c = case_of(s.cases[i]);
-    EXPECT_EQ(c.cr, 10.0 + 5.0 * static_cast<double>(i / 5)) << i;  // axes in key order: cr, then ud_scale
-    EXPECT_NEAR(c.ud_scale, 0.1 * static_cast<double>(i % 5 + 1), 1e-12) << i;
+    EXPECT_EQ(c.cr, 10.0 + 5.0 * static_cast<double>(i % 3)) << i;  // axes in file order: ud_scale, then cr fastest
+    EXPECT_NEAR(c.ud_scale, 0.1 * static_cast<double>(i / 3 + 1), 1e-12) << i;
     const toml::table t = toml::parse(s.cases[i].case_toml);
     EXPECT_TRUE(value_at(t, "friction.cr").is_floating_point());
   }
-  EXPECT_EQ(s.cases[0].fields[0].first, "friction.cr");
-  EXPECT_EQ(s.cases[0].fields[0].second, "10.0");
-  EXPECT_EQ(case_of(s.cases[4]).ud_scale, 0.1 + 4 * 0.1);  // the stop, 0.5, up to rounding
+  EXPECT_EQ(s.cases[0].fields[0].first, "friction.ud_scale");
+  EXPECT_EQ(s.cases[0].fields[1].first, "friction.cr");
+  EXPECT_EQ(s.cases[0].fields[1].second, "10.0");
+  EXPECT_EQ(case_of(s.cases[12]).ud_scale, 0.5);  // the stop as written
 }
 
-// BUG (src/study/study.cpp:73): a float range computes start + i·step, so its inclusive stop is
-// not the stop written in the study: { range = [0.1, 0.3, 0.1] } ends at 0.30000000000000004, and
-// `WHERE "friction.ud_scale" = 0.3` finds nothing. Enable when the last value is snapped to stop.
-TEST_F(StudyTest, DISABLED_FloatRangeEndsExactlyAtItsStop) {
+// BUG (src/study/study.cpp:73, axis_values): a float range computes start + i·step, so its inclusive
+// stop is not the stop written in the study: { range = [0.1, 0.3, 0.1] } ends at 0.30000000000000004,
+// and `WHERE "friction.ud_scale" = 0.3` finds nothing. Enable when the last value is snapped to stop.
+TEST_F(StudyTest, FloatRangeEndsExactlyAtItsStop) {
   const Study s = load(study(R"(
 [[grid]]
 name = "ud"
@@ -201,10 +202,10 @@ name = "ud"
   EXPECT_EQ(case_of(one.cases[0]).ud_scale, 0.3);
 }
 
-// BUG (src/study/study.cpp:84): linspace computes a + f·(b − a), which at f = 1 is not always b:
-// { linspace = [0.2, 0.9, 3] } ends at 0.8999999999999999, not 0.9 (numpy.linspace gives 0.9).
-// Enable when the last value is the stop itself (or a·(1 − f) + b·f is used).
-TEST_F(StudyTest, DISABLED_LinspaceEndsExactlyAtItsStop) {
+// BUG (src/study/study.cpp:84, axis_values): linspace computes a + f·(b − a), which at f = 1 is not
+// always b: { linspace = [0.2, 0.9, 3] } ends at 0.8999999999999999, not 0.9 (numpy.linspace gives
+// 0.9). Enable when the last value is the stop itself (or a·(1 − f) + b·f is used).
+TEST_F(StudyTest, LinspaceEndsExactlyAtItsStop) {
   const Study s = load(study(R"(
 [[grid]]
 name = "ud"
@@ -264,12 +265,13 @@ name = "g"
   EXPECT_EQ(s.swept_fields, (std::vector<std::string>{"friction.cr", "friction.ud_scale", "motion.npj"}));
 }
 
-// BUG (src/study/study.cpp:203): toml++ tables are sorted by key, so the axes of [grid.axes] are
-// taken in alphabetical order, not in the order the study file lists them, and "last axis fastest"
-// means the alphabetically last key. studies/ci-small.toml lists friction.cr first, yet `motopt
-// plan` varies friction.cr fastest. swept_fields ("in first-seen order") is alphabetical too.
-// Enable when the axes keep the file order (e.g. sort the keys by node.source().begin).
-TEST_F(StudyTest, DISABLED_AxesKeepTheOrderOfTheStudyFile) {
+// BUG (src/study/study.cpp:210, load_study "for (… : *at)"): toml++ tables are sorted by key, so the
+// axes of [grid.axes] are taken in alphabetical order, not in the order the study file lists them, and
+// "last axis fastest" means the alphabetically last key. studies/ci-small.toml lists friction.cr
+// first, yet `motopt plan` varies friction.cr fastest. swept_fields ("in first-seen order") is
+// alphabetical too. Enable when the axes keep the file order (e.g. sort the keys by
+// node.source().begin).
+TEST_F(StudyTest, AxesKeepTheOrderOfTheStudyFile) {
   const Study s = load(study(R"(
 [[grid]]
 name = "g"
@@ -498,15 +500,15 @@ TEST_F(StudyTest, HashDoesNotDependOnHowTheStudyFileIsNamed) {
   }
 }
 
-// BUG (src/study/study.cpp:160-172, 256): only the base's robot paths are made absolute. A
-// robot.urdf given in `set` or in an axis stays relative and is read relative to the current
-// directory, not the study file: load_study throws "my_robots/hrp2.urdf: cannot open (needed for
-// the case hash)" here; when the path happens to exist under the current directory, that other
-// file is hashed, and the stored case keeps the relative path, which the worker (running in the
-// temp directory) cannot open: "worker exited with status 3 without a result: motopt worker:
+// BUG (src/study/study.cpp:167-171 and 177/263, load_study): only the base's robot paths are made
+// absolute. A robot.urdf given in `set` or in an axis stays relative and is read relative to the
+// current directory, not the study file: load_study throws "my_robots/hrp2.urdf: cannot open (needed
+// for the case hash)" here; when the path happens to exist under the current directory, that other
+// file is hashed, and the stored case keeps the relative path, which the worker (running in the temp
+// directory) cannot open: "worker exited with status 3 without a result: motopt worker:
 // robots/hrp2.urdf: cannot open URDF file". Enable when `set` and axis values of robot.urdf /
 // robot.actuators resolve against the study file's directory.
-TEST_F(StudyTest, DISABLED_RobotPathInSetOrAxisIsRelativeToTheStudyFile) {
+TEST_F(StudyTest, RobotPathInSetOrAxisIsRelativeToTheStudyFile) {
   // my_robots/ exists next to the study only, not in the current directory.
   fs::create_directories(dir_ / "my_robots");
   for (const char* f : {"hrp2.urdf", "hrp2.actuators.toml"})
@@ -569,13 +571,13 @@ name = "odd"
   expect_round_trip(odd);
 }
 
-// BUG (src/problem/case.cpp:87, to_table): an orientation target is stored as rpy_deg recomputed
-// from the rotation matrix (eulerAngles), which is not a fixed point: rpy_deg = [10, -20, 30] is
-// stored as [9.9999999999999964, -19.999999999999996, 29.999999999999996], and reading that back
-// stores 9.9999999999999929. So the case the worker solves (parsed from case_toml) is not the
-// case that was hashed, and case_hash(parse_case_text(case_toml)) != the stored hash. Enable when
-// the resolved table keeps the rpy_deg as given (or the round trip is otherwise exact).
-TEST_F(StudyTest, DISABLED_RotatedOrientationTargetRoundTripsThroughParseCaseText) {
+// BUG (src/problem/case.cpp:88, to_table): an orientation target is stored as rpy_deg recomputed from
+// the rotation matrix (eulerAngles), which is not a fixed point: rpy_deg = [10, -20, 30] is stored as
+// [9.9999999999999964, -19.999999999999996, 29.999999999999996], and reading that back stores
+// 9.9999999999999929. So the case the worker solves (parsed from case_toml) is not the case that was
+// hashed, and case_hash(parse_case_text(case_toml)) != the stored hash. Enable when the resolved table
+// keeps the rpy_deg as given (or the round trip is otherwise exact).
+TEST_F(StudyTest, RotatedOrientationTargetRoundTripsThroughParseCaseText) {
   const Study s = load(study(R"(
 set = { "constraints.orientation[1].rpy_deg" = [10.0, -20.0, 30.0] }
 )"));
@@ -663,11 +665,12 @@ INSTANTIATE_TEST_SUITE_P(
       return n;
     });
 
-// BUG (src/study/study.cpp:187): the [[grid]] tables are copied (grid_tables.push_back(*g.as_table()))
-// and toml++ does not copy source positions, so no error inside a grid names its line, although
-// load_study promises "the file, the line and the key" (study.hpp). E.g. "empty_axis.toml: key
-// 'grid[0].axes.friction.cr': empty axis" without ":7". Enable when the grids are used in place.
-TEST(MalformedStudyLineTest, DISABLED_ErrorsInsideAGridNameTheLine) {
+// BUG (src/study/study.cpp:194, load_study): the [[grid]] tables are copied
+// (grid_tables.push_back(*g.as_table())) and toml++ does not copy source positions, so no error inside
+// a grid names its line, although load_study promises "the file, the line and the key" (study.hpp).
+// E.g. "empty_axis.toml: key 'grid[0].axes.friction.cr': empty axis" without ":7". Enable when the
+// grids are used in place.
+TEST(MalformedStudyLineTest, ErrorsInsideAGridNameTheLine) {
   for (const auto& [file, line] : std::vector<std::pair<std::string, int>>{
            {"empty_axis.toml", 7}, {"range_wrong_sign.toml", 7}, {"duplicate_grid.toml", 10}, {"zip_unequal.toml", 8}}) {
     const std::string path = kStudies + file;

@@ -102,7 +102,7 @@ int run_run(const RunCommandOptions& o) {
 
   // One runner per database: a second one would write the same cases.
   const std::string lock_path = db_path + ".lock";
-  const int lock_fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR, 0644);
+  const int lock_fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);  // not held by workers
   if (lock_fd < 0) throw InputError(lock_path + ": cannot create the runner lock file");
   if (flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
     throw InputError(db_path + ": another motopt run is writing this database (lock " + lock_path + ")");

@@ -85,8 +85,7 @@ toml::table to_table(const Case& c, const std::string& urdf_given, const std::st
   for (const auto& h : c.half_spaces)
     hs.push_back(toml::table{{"link", h.link}, {"normal", vec3_array(h.normal)}, {"point", vec3_array(h.point)}});
   for (const auto& o : c.orientations) {
-    const Vector3 rpy = o.R_target.eulerAngles(2, 1, 0).reverse() / kDeg;
-    ori.push_back(toml::table{{"link", o.link}, {"at", o.at}, {"rpy_deg", vec3_array(rpy)}});
+    ori.push_back(toml::table{{"link", o.link}, {"at", o.at}, {"rpy_deg", vec3_array(o.rpy_deg)}});
   }
   if (!pos.empty()) constraints.insert("position", pos);
   if (!com.empty()) constraints.insert("com", com);
@@ -253,9 +252,10 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
         const toml::table& e = *(*arr)[i].as_table();
         const std::string pe = p + "orientation[" + std::to_string(i) + "].";
         tu::check_keys(file, e, pe, {"link", "at", "rpy_deg"});
-        OrientationSpec o{tu::get_string(file, e, pe, "link"), read_at(e, pe), Matrix3::Identity()};
+        OrientationSpec o{tu::get_string(file, e, pe, "link"), read_at(e, pe), Matrix3::Identity(), Vector3::Zero()};
         if (e.contains("rpy_deg")) {
-          const Vector3 rpy = get_vec3(file, e, pe, "rpy_deg") * kDeg;
+          o.rpy_deg = get_vec3(file, e, pe, "rpy_deg");
+          const Vector3 rpy = o.rpy_deg * kDeg;
           // URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll).
           o.R_target = (Eigen::AngleAxisd(rpy.z(), Vector3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vector3::UnitY()) *
                         Eigen::AngleAxisd(rpy.x(), Vector3::UnitX()))

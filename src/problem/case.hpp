@@ -29,6 +29,7 @@ struct OrientationSpec {   // eq. (18): R_W_link(q(at·tf)) = R_target
   std::string link;
   double at = 0.0;
   Matrix3 R_target = Matrix3::Identity();
+  Vector3 rpy_deg = Vector3::Zero();   // as written (URDF roll-pitch-yaw, degrees)
 };
 
 struct Case {

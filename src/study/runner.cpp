@@ -52,7 +52,8 @@ void set_nonblocking(int fd) { fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOC
 
 Worker spawn(const RunOptions& o, const std::string& request, int case_index) {
   int in[2], out[2], err[2];
-  if (pipe(in) || pipe(out) || pipe(err)) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  // O_CLOEXEC: no worker may inherit another worker's pipe ends (it would hold its stdin open).
+  if (pipe2(in, O_CLOEXEC) || pipe2(out, O_CLOEXEC) || pipe2(err, O_CLOEXEC)) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
@@ -92,6 +93,10 @@ std::string last_line(const std::string& s) {
 std::string format_duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   char buf[32];
+  if (s < 10.0) {
+    std::snprintf(buf, sizeof buf, "%.2fs", s);
+    return buf;
+  }
   const long t = std::lround(s);
   if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t % 3600) / 60);
   else if (t >= 60) std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);

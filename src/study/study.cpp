@@ -70,7 +70,8 @@ std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, co
       const long long count = static_cast<long long>(std::floor((v[1] - v[0]) / v[2] + 1e-9)) + 1;
       if (count > limit) throw InputError(where + ": " + std::to_string(count) + " values exceed max_cases = " + std::to_string(limit));
       for (long long i = 0; i < count; ++i) {
-        const double x = v[0] + static_cast<double>(i) * v[2];
+        double x = v[0] + static_cast<double>(i) * v[2];
+        if (std::abs(x - v[1]) <= 1e-9 * std::abs(v[2])) x = v[1];  // the stop as written, not start + i·step
         if (integers) out.push_back(std::make_shared<toml::value<int64_t>>(static_cast<int64_t>(std::llround(x))));
         else out.push_back(std::make_shared<toml::value<double>>(x));
       }
@@ -81,7 +82,7 @@ std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, co
       if (count > limit) throw InputError(where + ": " + std::to_string(count) + " values exceed max_cases = " + std::to_string(limit));
       for (long long i = 0; i < count; ++i) {
         const double f = count == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(count - 1);
-        const double x = v[0] + f * (v[1] - v[0]);
+        const double x = i == count - 1 && count > 1 ? v[1] : v[0] * (1.0 - f) + v[1] * f;  // both ends exact
         out.push_back(std::make_shared<toml::value<double>>(kind == "logspace" ? std::pow(10.0, x) : x));
       }
     } else {
@@ -92,6 +93,15 @@ std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, co
   }
   if (out.empty()) throw InputError(where + ": empty axis");
   return out;
+}
+
+/// robot.urdf and robot.actuators made absolute against `dir` when relative.
+void absolutize_robot_paths(toml::table& t, const std::string& dir) {
+  auto* robot = t["robot"].as_table();
+  if (!robot) return;
+  for (const char* key : {"urdf", "actuators"})
+    if (auto* v = robot->get_as<std::string>(key); v && !v->get().empty() && std::filesystem::path(v->get()).is_relative())
+      robot->insert_or_assign(key, std::filesystem::absolute(std::filesystem::path(dir) / v->get()).lexically_normal().string());
 }
 
 struct Axis {
@@ -164,12 +174,9 @@ Study load_study(const std::string& path) {
   } else {
     throw InputError(tu::where(path, b, "base") + ": expected a case file name or a table");
   }
-  // Resolve the robot paths once, so stored cases do not depend on where they were read from.
-  if (auto* robot = base["robot"].as_table()) {
-    for (const char* key : {"urdf", "actuators"})
-      if (auto* v = robot->get_as<std::string>(key); v && !v->get().empty() && std::filesystem::path(v->get()).is_relative())
-        robot->insert_or_assign(key, std::filesystem::absolute(std::filesystem::path(base_dir) / v->get()).lexically_normal().string());
-  }
+  // Resolve the robot paths once, so stored cases do not depend on where they were read from:
+  // the base's against the base's directory, those a `set` or an axis gives against the study's.
+  absolutize_robot_paths(base, base_dir);
   // Validate the base itself first: its errors name its own file.
   problem::parse_case(base, base_file, "");
   // Fixed changes to the base for every case of the study: set = { "dotted.key" = value, … }.
@@ -177,6 +184,7 @@ Study load_study(const std::string& path) {
     const toml::table* st_set = sn->as_table();
     if (!st_set) throw InputError(tu::where(path, sn, "set") + ": expected a table { \"dotted.key\" = value }");
     for (const auto& [k, v] : *st_set) problem::set_path(base, std::string(k.str()), v, tu::where(path, &v, "set." + std::string(k.str())));
+    absolutize_robot_paths(base, dir);
     try {
       problem::parse_case(base, base_file, "");
     } catch (const InputError& e) {
@@ -190,27 +198,34 @@ Study load_study(const std::string& path) {
     if (!grids || !grids->is_array_of_tables())
       throw InputError(tu::where(path, g, "grid") + ": expected [[grid]] tables");
   }
-  std::vector<toml::table> grid_tables;
-  if (grids) for (const auto& g : *grids) grid_tables.push_back(*g.as_table());
-  if (grid_tables.empty()) grid_tables.push_back(toml::table{{"name", "base"}});  // the base case alone
+  // The grids are used in place: toml++ copies lose the source positions errors cite.
+  const toml::table base_only{{"name", "base"}};  // no grid: the base case alone
+  std::vector<const toml::table*> grid_tables;
+  if (grids) for (const auto& g : *grids) grid_tables.push_back(g.as_table());
+  if (grid_tables.empty()) grid_tables.push_back(&base_only);
 
   std::set<std::string> names;
   std::set<std::string> swept;
   long long total = 0;
   for (size_t gi = 0; gi < grid_tables.size(); ++gi) {
-    const toml::table& g = grid_tables[gi];
+    const toml::table& g = *grid_tables[gi];
     const std::string gp = "grid[" + std::to_string(gi) + "].";
     tu::check_keys(path, g, gp, {"name", "axes", "zip"});
     const std::string gname = tu::get_string_or(path, g, gp, "name", "grid" + std::to_string(gi));
-    if (!names.insert(gname).second) throw InputError(tu::where(path, g.get("name"), gp + "name") + ": duplicate grid name '" + gname + "'");
+    if (!names.insert(gname).second)
+      throw InputError(tu::where(path, g.get("name") ? g.get("name") : &g, gp + "name") + ": duplicate grid name '" + gname + "'");
     std::vector<Axis> axes;
     if (const toml::node* a = g.get("axes")) {
       const toml::table* at = a->as_table();
       if (!at) throw InputError(tu::where(path, a, gp + "axes") + ": expected a table of axes");
-      for (const auto& [k, v] : *at) {
-        const std::string key(k.str());
-        axes.push_back({{key}, {axis_values(path, v, gp + "axes." + key, max_cases)}});
-      }
+      // In the order of the file (toml++ iterates tables by key): the last axis varies fastest.
+      std::vector<std::pair<std::string, const toml::node*>> ordered;
+      for (const auto& [k, v] : *at) ordered.emplace_back(std::string(k.str()), &v);
+      std::stable_sort(ordered.begin(), ordered.end(), [](const auto& a, const auto& b) {
+        const auto &pa = a.second->source().begin, &pb = b.second->source().begin;
+        return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
+      });
+      for (const auto& [key, v] : ordered) axes.push_back({{key}, {axis_values(path, *v, gp + "axes." + key, max_cases)}});
     }
     if (const toml::node* z = g.get("zip")) {
       const toml::array* za = z->as_array();
@@ -263,13 +278,15 @@ Study load_study(const std::string& path) {
           problem::set_path(t, axes[a].keys[k], value, path + ": grid '" + gname + "' axis '" + axes[a].keys[k] + "'");
           sc.fields.emplace_back(axes[a].keys[k], node_text(value));
         }
+      absolutize_robot_paths(t, dir);
       problem::Case pc;
       try {
         pc = problem::parse_case(t, base_file, "");
       } catch (const InputError& e) {
         std::string fields;
         for (const auto& [k, v] : sc.fields) fields += (fields.empty() ? "" : ", ") + k + " = " + v;
-        throw InputError(path + ": grid '" + gname + "' case " + std::to_string(c) + " (" + fields + "): " + e.what());
+        throw InputError(tu::where(path, &g, gp.substr(0, gp.size() - 1)) + ": grid '" + gname + "' case " +
+                         std::to_string(c) + " (" + fields + "): " + e.what());
       }
       std::ostringstream s;
       s << pc.resolved;
