@@ -1,6 +1,4 @@
 // motopt query / show / export: reading a results database (src/store, schema in store/schema.md).
-#include <console_bridge/console.h>
-#include <urdf_parser/urdf_parser.h>
 
 #include <cmath>
 #include <cstdio>
@@ -209,36 +207,11 @@ void run_show(const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // export
 
-/// Swallows urdfdom's console output (the model loader has already reported any problem).
-class SilentConsole : public console_bridge::OutputHandler {
- public:
-  void log(const std::string&, console_bridge::LogLevel, const char*, int) override {}
-};
-
 /// Each URDF link's parent link (null for the URDF root), for drawing the robot as a stick figure.
-nlohmann::ordered_json urdf_parents(const std::string& urdf_path) {
-  std::ifstream in(urdf_path);
-  if (!in) throw InputError(urdf_path + ": cannot open URDF file");
-  std::stringstream text;
-  text << in.rdbuf();
-  SilentConsole silent;
-  console_bridge::useOutputHandler(&silent);
-  urdf::ModelInterfaceSharedPtr m;
-  try {
-    m = urdf::parseURDF(text.str());
-  } catch (const std::exception& e) {
-    console_bridge::restorePreviousOutputHandler();
-    throw InputError(urdf_path + ": invalid URDF: " + e.what());
-  }
-  console_bridge::restorePreviousOutputHandler();
-  if (!m) throw InputError(urdf_path + ": invalid URDF");
-  std::vector<urdf::LinkSharedPtr> links;
-  m->getLinks(links);
+nlohmann::ordered_json urdf_parents(const Model& model) {
   std::map<std::string, nlohmann::ordered_json> sorted;
-  for (const auto& l : links) {
-    const urdf::LinkSharedPtr p = l->getParent();
-    sorted[l->name] = p ? nlohmann::ordered_json(p->name) : nlohmann::ordered_json(nullptr);
-  }
+  for (const LinkFrame& l : model.links)
+    sorted[l.name] = l.urdf_parent.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(l.urdf_parent);
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   for (const auto& [k, v] : sorted) j[k] = v;
   return j;
@@ -294,7 +267,7 @@ void run_export(const ExportOptions& o) {
     const std::string parents_path = o.links + ".parents.json";
     std::ofstream out(parents_path);
     if (!out) throw InputError(parents_path + ": cannot write");
-    out << urdf_parents(c.urdf).dump(1) << "\n";
+    out << urdf_parents(model).dump(1) << "\n";
     std::printf("wrote %s (%zu links) and %s\n", o.links.c_str(), model.links.size(), parents_path.c_str());
   }
 }

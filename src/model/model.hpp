@@ -35,6 +35,7 @@ struct LinkFrame {
   std::string name;
   int body = -1;              // −1 = root body
   Pose X_body_link;           // pose of the link frame in the body frame
+  std::string urdf_parent;    // the link's parent in the URDF tree ("" for the URDF root)
 };
 
 struct Model {

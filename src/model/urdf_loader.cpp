@@ -328,6 +328,7 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
     f.name = link;
     f.body = body_of[rep];
     f.X_body_link = X_body_rep[rep] * X_rep_link[link];
+    if (const auto parent = urdf_model->getLink(link)->getParent()) f.urdf_parent = parent->name;
     model.link_by_name[link] = static_cast<int>(model.links.size());
     model.links.push_back(f);
   }
