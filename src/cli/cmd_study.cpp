@@ -79,7 +79,7 @@ class DatabaseSink : public study::ResultSink {
 
 struct RunCommandOptions {
   std::string study_file, db_path;
-  int jobs = 0, threads = 1;
+  int jobs = 0, threads = 0;  // threads 0: the cores left over by the jobs
   double timeout = 900.0;
   bool retry_failed = false, warm_start = false, quiet = false;
 };
@@ -88,9 +88,9 @@ int run_run(const RunCommandOptions& o) {
   const study::Study s = study::load_study(o.study_file);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   const int jobs = o.jobs > 0 ? o.jobs : cores;
-  if (o.threads < 1) throw InputError("--threads: must be ≥ 1");
+  if (o.threads < 0) throw InputError("--threads: must be ≥ 1");
   if (!(o.timeout >= 0) || !std::isfinite(o.timeout)) throw InputError("--timeout: must be a number of seconds ≥ 0");
-  int threads = o.threads;
+  int threads = std::max(1, o.threads);
   if (jobs * threads > cores) {
     threads = std::max(1, cores / jobs);
     if (threads != o.threads)
@@ -128,10 +128,14 @@ int run_run(const RunCommandOptions& o) {
       todo.push_back(c.index);
     }
   }
-  std::fprintf(stderr, "motopt: study %s: %zu cases, %d already done, %d failed earlier%s, %zu to solve with %d job(s) → %s\n",
+  std::fprintf(stderr, "motopt: study %s: %zu case(s), %d already done, %d failed earlier%s, %zu to solve with %d job(s) → %s\n",
                s.name.c_str(), s.cases.size(), skipped_done, skipped_failed,
                skipped_failed && !o.retry_failed ? " (--retry-failed reruns them)" : "", todo.size(), jobs, db_path.c_str());
 
+  // Fewer cases than jobs: the idle cores become OpenMP threads of the solves (a solve's result
+  // does not depend on its thread count).
+  const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(todo.size())));
+  if (o.threads == 0) threads = std::max(1, cores / workers);
   study::RunOptions ro;
   // /proc/self/exe, not its target: the workers run this very binary even if a rebuild replaced
   // the file during a long sweep.
@@ -178,7 +182,7 @@ void add_run_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("run", "Solve every case of a study not yet done, in parallel, into SQLite");
   sub->add_option("study", o->study_file, "STUDY.toml")->required();
   sub->add_option("--jobs,-j", o->jobs, "worker processes (default: all cores)");
-  sub->add_option("--threads", o->threads, "OpenMP threads per solve (jobs × threads ≤ cores)")->capture_default_str();
+  sub->add_option("--threads", o->threads, "OpenMP threads per solve (default: cores ÷ workers; jobs × threads ≤ cores)");
   sub->add_option("--db", o->db_path, "results database (default results/<study name>.sqlite)");
   sub->add_option("--timeout", o->timeout, "wall-clock limit per case, s (0 = none)")->capture_default_str();
   sub->add_flag("--retry-failed", o->retry_failed, "solve again the cases that failed before");

@@ -9,7 +9,8 @@ trap 'rm -rf "$dir"' EXIT
 declare -A wall
 for jobs in 1 2; do
   start=$(date +%s.%N)
-  "$motopt" run tests/bench/throughput.toml --jobs "$jobs" --db "$dir/j$jobs.sqlite" --quiet > "$dir/j$jobs.out"
+  # One thread per solve in both runs: the ratio measures worker processes, not OpenMP.
+  "$motopt" run tests/bench/throughput.toml --jobs "$jobs" --threads 1 --db "$dir/j$jobs.sqlite" --quiet > "$dir/j$jobs.out" 2>/dev/null
   end=$(date +%s.%N)
   wall[$jobs]=$(echo "$end - $start" | bc -l)
   cases=$("$motopt" query "$dir/j$jobs.sqlite" "SELECT count(*) FROM cases WHERE status = 'done'" --format csv | tail -1)
