@@ -284,11 +284,8 @@ void MotionProblem::jacobian_structure(int* rows, int* cols) const {
 }
 
 Eigen::MatrixXd MotionProblem::params(const double* x) const {
-  const int np = spline_.num_params();
-  Eigen::MatrixXd P(np, model_.nq);
-  for (int j = 0; j < model_.nq; ++j)
-    for (int l = 0; l < np; ++l) P(l, j) = x[j * np + l];
-  return P;
+  // Column j holds joint j's parameters: x is laid out joint after joint.
+  return Eigen::Map<const Eigen::MatrixXd>(x, spline_.num_params(), model_.nq);
 }
 
 void MotionProblem::set_state(InstantState& st, const Eigen::MatrixXd& P, double tf) const {
@@ -317,7 +314,7 @@ void MotionProblem::ensure(const double* x, bool derivatives) {
   if (derivatives ? derivatives_valid_ : values_valid_) return;
   Stopwatch sw(eval_seconds_);
   ++eval_count_;
-  P_ = params(x);
+  P_ = Eigen::Map<const Eigen::MatrixXd>(x, spline_.num_params(), model_.nq);  // no allocation: P_ is sized
   const double tf_now = tf(x);
   const int count = static_cast<int>(instants_.size());
 #pragma omp parallel for num_threads(c_.threads) schedule(static) if (c_.threads > 1)
@@ -600,9 +597,13 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   // (spline locality: q(t_i) depends on 4 of the npj coefficients; tf on every instant).
   // h = √ε·max(1, |x_v|): error O(h·|∇³L|).
   constexpr double kRelStep = 1.4901161193847656e-08;
-  Eigen::MatrixXd H(n_, n_);
-  std::vector<int> all_instants(count);
-  for (int i = 0; i < count; ++i) all_instants[i] = i;
+  Eigen::MatrixXd& H = hess_full_;
+  H.resize(n_, n_);
+  std::vector<int>& all_instants = all_instants_;
+  if (static_cast<int>(all_instants.size()) != count) {
+    all_instants.resize(count);
+    for (int i = 0; i < count; ++i) all_instants[i] = i;
+  }
 #pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
   for (int v = 0; v < n_; ++v) {
     const int t = threads > 1 ? omp_get_thread_num() : 0;

@@ -163,6 +163,8 @@ class MotionProblem {
   Eigen::MatrixXd grad_share_;                        // n × instants: instant i's share of ∇L at x
   std::vector<InstantState> hess_states_;             // one scratch state per thread
   std::vector<Eigen::VectorXd> hess_cols_;            // one scratch column per thread
+  Eigen::MatrixXd hess_full_;                         // the n × n difference Hessian before symmetrizing
+  std::vector<int> all_instants_;
   /// Adds instant st's share of ∇(σ f + Σ λ g) (objective term of instant i and the rows at i) to out.
   void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                        double* cq, double* cqd, double* cqdd, double* out) const;
