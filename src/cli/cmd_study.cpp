@@ -87,6 +87,7 @@ struct RunCommandOptions {
 int run_run(const RunCommandOptions& o) {
   const study::Study s = study::load_study(o.study_file);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
+  if (o.jobs < 0) throw InputError("--jobs: must be ≥ 1 (default: all cores)");
   const int jobs = o.jobs > 0 ? o.jobs : cores;
   if (o.threads < 0) throw InputError("--threads: must be ≥ 1");
   if (!(o.timeout >= 0) || !std::isfinite(o.timeout)) throw InputError("--timeout: must be a number of seconds ≥ 0");
