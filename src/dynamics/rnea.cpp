@@ -52,6 +52,18 @@ inline Vector6 inertia_times(double mass, const Vector3& c, const Matrix3& I_com
   return h;
 }
 
+/// Pose of body k in W and its joint axis S_k in W, from its parent's pose (RBDA §4.1).
+inline void place_body(const Model& model, Data& d, int k, double q_k) {
+  const int p = model.parent[k];
+  const Pose& X_W_p = p < 0 ? Pose{} : d.X_W_body[p];
+  const Pose& X_p_j = model.X_parent_joint[k];
+  d.X_W_body[k].R.noalias() = X_W_p.R * (X_p_j.R * axis_rotation(model.axis[k], q_k));
+  d.X_W_body[k].p = X_W_p.p + X_W_p.R * X_p_j.p;
+  const Vector3 w = d.X_W_body[k].R * model.axis[k];
+  d.S[k].head<3>() = w;
+  d.S[k].tail<3>() = d.X_W_body[k].p.cross(w);  // axis through the joint origin: v_Wo = p × ω
+}
+
 /// Forward pass shared by rnea and rnea_derivatives; also fills the body forces f_k.
 /// With `keep_inertia`, stores each body's 6×6 inertia in W into data.Ic and B_k into data.Bc
 /// (composited afterwards by the caller).
@@ -61,14 +73,8 @@ void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::Vec
   const Vector6 a0 = root_acceleration();
   for (int k = 0; k < model.nq; ++k) {
     const int p = model.parent[k];
-    const Pose& X_W_p = p < 0 ? Pose{} : d.X_W_body[p];
-    Pose& X_W_k = d.X_W_body[k];
-    const Pose& X_p_j = model.X_parent_joint[k];
-    X_W_k.R.noalias() = X_W_p.R * (X_p_j.R * axis_rotation(model.axis[k], q[k]));
-    X_W_k.p = X_W_p.p + X_W_p.R * X_p_j.p;
-    const Vector3 w = X_W_k.R * model.axis[k];
-    d.S[k].head<3>() = w;
-    d.S[k].tail<3>() = X_W_k.p.cross(w);
+    place_body(model, d, k, q[k]);
+    const Pose& X_W_k = d.X_W_body[k];
 
     const Vector6 v_p = p < 0 ? Vector6::Zero() : d.v[p];
     const Vector6 a_p = p < 0 ? a0 : d.a[p];
@@ -122,16 +128,7 @@ void backward_pass(const Model& model, Data& d, const JointFriction& fr, const E
 }  // namespace
 
 void forward_kinematics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q) {
-  for (int k = 0; k < model.nq; ++k) {
-    const int p = model.parent[k];
-    const Pose& X_W_p = p < 0 ? Pose{} : d.X_W_body[p];
-    const Pose& X_p_j = model.X_parent_joint[k];
-    d.X_W_body[k].R.noalias() = X_W_p.R * (X_p_j.R * axis_rotation(model.axis[k], q[k]));
-    d.X_W_body[k].p = X_W_p.p + X_W_p.R * X_p_j.p;
-    const Vector3 w = d.X_W_body[k].R * model.axis[k];
-    d.S[k].head<3>() = w;
-    d.S[k].tail<3>() = d.X_W_body[k].p.cross(w);
-  }
+  for (int k = 0; k < model.nq; ++k) place_body(model, d, k, q[k]);
 }
 
 void rnea(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& q,
