@@ -3,6 +3,7 @@
 Only the Python standard library, numpy and matplotlib (Debian's python3-numpy and
 python3-matplotlib), run with /usr/bin/python3.
 """
+import argparse
 import json
 import math
 import os
@@ -75,6 +76,17 @@ class Grid:
             else:
                 groups.append([a])
         return groups
+
+
+def open_from_arguments(doc):
+    """The command line every grid plot shares: DB [--out DIR] [--study NAME].
+    Returns (connection, output directory, study name or None)."""
+    p = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    p.add_argument("db", help="results database (.sqlite)")
+    p.add_argument("--out", help="output directory (default: <db dir>/<db stem>_figures)")
+    p.add_argument("--study", help="only this study (by name)")
+    a = p.parse_args()
+    return connect(a.db), a.out or default_out_dir(a.db), a.study
 
 
 def _key(v):

@@ -8,7 +8,6 @@ combination of the grid's other axes. Filled markers: optimal; hollow: not.
 
     /usr/bin/python3 analysis/plot_discretization.py results/discretization.sqlite [--out DIR] [--study NAME]
 """
-import argparse
 
 import matplotlib
 
@@ -22,15 +21,9 @@ DISCRETIZATION_FIELDS = ("motion.npj", "discretization.constraint_instants",
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("db", help="results database (.sqlite)")
-    p.add_argument("--out", help="output directory (default: <db dir>/<db stem>_figures)")
-    p.add_argument("--study", help="only this study (by name)")
-    a = p.parse_args()
-    conn = mr.connect(a.db)
-    out = a.out or mr.default_out_dir(a.db)
+    conn, out, study = mr.open_from_arguments(__doc__)
     written = 0
-    for grid in mr.load_grids(conn, a.study):
+    for grid in mr.load_grids(conn, study):
         groups = grid.groups()
         done = [c for c in grid.cases if c["status"] == "done"]
         for group in groups:

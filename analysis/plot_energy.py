@@ -7,7 +7,6 @@ count as one axis). Filled markers: Ipopt found an optimal solution; hollow: it 
 
     /usr/bin/python3 analysis/plot_energy.py results/friction.sqlite [--out DIR] [--study NAME]
 """
-import argparse
 
 import matplotlib
 
@@ -19,15 +18,9 @@ import motopt_results as mr  # noqa: E402
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("db", help="results database (.sqlite)")
-    p.add_argument("--out", help="output directory (default: <db dir>/<db stem>_figures)")
-    p.add_argument("--study", help="only this study (by name)")
-    a = p.parse_args()
-    conn = mr.connect(a.db)
-    out = a.out or mr.default_out_dir(a.db)
+    conn, out, study = mr.open_from_arguments(__doc__)
     written = 0
-    for grid in mr.load_grids(conn, a.study):
+    for grid in mr.load_grids(conn, study):
         groups = grid.groups()
         done = [c for c in grid.cases if c["status"] == "done" and c["energy"] is not None]
         if not groups or not done:

@@ -9,7 +9,6 @@ grid with a single axis gets a one-row strip.
 
     /usr/bin/python3 analysis/plot_status.py results/friction.sqlite [--out DIR] [--study NAME]
 """
-import argparse
 import itertools
 
 import matplotlib
@@ -82,15 +81,9 @@ def draw_map(ax, cases, xg, yg, cats, labelled):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("db", help="results database (.sqlite)")
-    p.add_argument("--out", help="output directory (default: <db dir>/<db stem>_figures)")
-    p.add_argument("--study", help="only this study (by name)")
-    a = p.parse_args()
-    conn = mr.connect(a.db)
-    out = a.out or mr.default_out_dir(a.db)
+    conn, out, study = mr.open_from_arguments(__doc__)
     written = 0
-    for grid in mr.load_grids(conn, a.study):
+    for grid in mr.load_grids(conn, study):
         groups = grid.groups()
         if not groups:
             continue

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_util.hpp"
 #include "dynamics/rnea.hpp"
 #include "model/model.hpp"
 
@@ -29,46 +30,10 @@ constexpr double kPrintRelTol = 1e-12;
 // Default --cr of the dynamics command, s/rad.
 constexpr double kDefaultCr = 100.0;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// Runs `motopt ARGS` from the source directory, stdout and stderr redirected to temp files.
-RunResult run_motopt(const std::string& args) {
-  static int counter = 0;
-  const std::string stem = "motopt_cli_dynamics_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
-  const fs::path out = fs::temp_directory_path() / (stem + ".out");
-  const fs::path err = fs::temp_directory_path() / (stem + ".err");
-  const std::string cmd = "cd '" MOTOPT_SOURCE_DIR "' && '" MOTOPT_BINARY "' " + args + " >'" + out.string() + "' 2>'" +
-                          err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-/// Exit code 2, nothing on stdout, exactly one line on stderr starting with "motopt: error:".
-void expect_one_line_error(const RunResult& r, const std::string& must_contain) {
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_EQ(r.err.rfind("motopt: error:", 0), 0u) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.back(), '\n');
-  EXPECT_NE(r.err.find(must_contain), std::string::npos) << "stderr: " << r.err << "expected to contain: " << must_contain;
-}
+using test::expect_one_line_error;
+using test::run_motopt;
+using test::RunResult;
+using test::slurp;
 
 /// The state file's (q, qd, qdd) in the model's joint order; joints left out are 0.
 void read_state(const std::string& file, const Model& model, Eigen::VectorXd& q, Eigen::VectorXd& qd,

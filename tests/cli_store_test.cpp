@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_util.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 #include "store/database.hpp"
@@ -24,17 +25,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::expect_one_line_error;
+using test::run_motopt;
+using test::RunResult;
+using test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
@@ -43,33 +37,6 @@ std::vector<std::string> lines_of(const std::string& text) {
   return lines;
 }
 
-/// Runs `motopt ARGS` from the source directory, stdout and stderr redirected to temp files.
-RunResult run_motopt(const std::string& args) {
-  static int counter = 0;
-  const std::string stem = "motopt_cli_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
-  const fs::path out = fs::temp_directory_path() / (stem + ".out");
-  const fs::path err = fs::temp_directory_path() / (stem + ".err");
-  const std::string cmd =
-      "cd '" MOTOPT_SOURCE_DIR "' && '" MOTOPT_BINARY "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-/// Exit code 2, nothing on stdout, exactly one line on stderr starting with "motopt: error:".
-void expect_one_line_error(const RunResult& r, const std::string& must_contain) {
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_EQ(r.err.rfind("motopt: error:", 0), 0u) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(must_contain), std::string::npos)
-      << "stderr: " << r.err << "expected to contain: " << must_contain;
-}
 
 /// A fresh directory per test holding a database with one hand-made study of three cases: two
 /// done (one not optimal), one failed.

@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli_util.hpp"
 #include "study/study.hpp"
 
 namespace motopt {
@@ -48,13 +49,6 @@ constexpr double kWorkerGoneTimeout = 2.0;                    // s, for workers 
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 void nap() { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void timing(const std::string& what, double seconds) {
   std::printf("[ timing ] %-58s %6.2f s\n", what.c_str(), seconds);
@@ -94,41 +88,12 @@ fs::path fresh_dir(const std::string& tag) {
 // ---------------------------------------------------------------------------------------------
 // running motopt
 
-struct RunResult {
-  int exit_code = -1;  // -1 when killed by a signal
-  std::string out, err;
-  double wall = 0;
-};
+using test::expect_one_line_error;
+using test::run_motopt;
+using test::RunResult;
+using test::slurp;
 
-std::string quote(const std::string& s) { return "'" + s + "'"; }
-
-/// Runs `motopt ARGS` from the source directory, stdout and stderr redirected to files.
-RunResult run_motopt(const std::string& args) {
-  static int counter = 0;
-  const fs::path out = TempRoot::path() / ("cmd_" + std::to_string(counter) + ".out");
-  const fs::path err = TempRoot::path() / ("cmd_" + std::to_string(counter++) + ".err");
-  const std::string cmd = "cd " + quote(kSource) + " && " + quote(kBinary) + " " + args + " >" + quote(out.string()) +
-                          " 2>" + quote(err.string()) + " </dev/null";
-  const auto t0 = Clock::now();
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.wall = seconds_since(t0);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-/// Exit code 2, nothing on stdout, exactly one line on stderr starting with "motopt: error:".
-void expect_one_line_error(const RunResult& r, const std::string& must_contain) {
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_EQ(r.err.rfind("motopt: error:", 0), 0u) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(must_contain), std::string::npos) << "stderr: " << r.err << "expected to contain: " << must_contain;
-}
+using test::shell_quote;
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
@@ -406,7 +371,7 @@ const SolvedRun& jobs2_run() {
   static const SolvedRun r = [] {
     SolvedRun s;
     s.db = fresh_dir("jobs2") / "d1.sqlite";
-    s.result = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(s.db.string()) + " --quiet");
+    s.result = run_motopt("run " + kStudy + " --jobs 2 --db " + shell_quote(s.db.string()) + " --quiet");
     timing("run ci-small --jobs 2 (D1, 4 cases)", s.result.wall);
     s.cases = snapshot(s.db);
     s.studies = count(s.db, "SELECT count(*) FROM studies");
@@ -420,7 +385,7 @@ const SolvedRun& jobs1_run() {
   static const SolvedRun r = [] {
     SolvedRun s;
     s.db = fresh_dir("jobs1") / "d3.sqlite";
-    s.result = run_motopt("run " + kStudy + " --jobs 1 --db " + quote(s.db.string()) + " --quiet");
+    s.result = run_motopt("run " + kStudy + " --jobs 1 --db " + shell_quote(s.db.string()) + " --quiet");
     timing("run ci-small --jobs 1 (D3, 4 cases)", s.result.wall);
     return s;
   }();
@@ -471,7 +436,7 @@ const KilledRun& killed_run() {
 const RunResult& resumed_run() {
   static const RunResult r = [] {
     const KilledRun& k = killed_run();
-    RunResult res = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(k.db.string()) + " --quiet");
+    RunResult res = run_motopt("run " + kStudy + " --jobs 2 --db " + shell_quote(k.db.string()) + " --quiet");
     timing("resume ci-small --jobs 2 after SIGKILL (D2)", res.wall);
     return res;
   }();
@@ -525,7 +490,7 @@ TEST(CliRunTest, RunSolvesEveryCaseIntoTheDatabase) {
   const SolvedRun& d1 = jobs2_run();
   ASSERT_EQ(d1.result.exit_code, 0) << d1.result.err;
   EXPECT_TRUE(contains(d1.result.out, "solved 4, failed 0, interrupted 0, already done 0")) << d1.result.out;
-  const RunResult q = run_motopt("query " + quote(d1.db.string()) + " \"SELECT count(*) FROM cases WHERE status='done'\" --format csv");
+  const RunResult q = run_motopt("query " + shell_quote(d1.db.string()) + " \"SELECT count(*) FROM cases WHERE status='done'\" --format csv");
   ASSERT_EQ(q.exit_code, 0) << q.err;
   EXPECT_EQ(q.out, "count(*)\n4\n");
   const auto rows = read_rows(d1.db, "SELECT ipopt_status, optimal FROM results");
@@ -549,7 +514,7 @@ TEST(CliRunTest, SecondRunOnTheSameDatabaseSolvesNothing) {
   ASSERT_EQ(d1.result.exit_code, 0) << d1.result.err;
   const auto& before = d1.cases;
   const long long studies = count(d1.db, "SELECT count(*) FROM studies");
-  const RunResult again = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(d1.db.string()) + " --quiet");
+  const RunResult again = run_motopt("run " + kStudy + " --jobs 2 --db " + shell_quote(d1.db.string()) + " --quiet");
   timing("second run ci-small on D1 (nothing to solve)", again.wall);
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_TRUE(contains(again.out, "solved 0, failed 0, interrupted 0, already done 4")) << again.out;
@@ -630,7 +595,7 @@ TEST(CliRunTest, SigtermStopsWithStatus130AndTheRunResumes) {
   EXPECT_EQ(count(db, "SELECT count(*) FROM cases WHERE status = 'done' AND id NOT IN (SELECT case_id FROM results)"), 0);
   EXPECT_EQ(count(db, "SELECT count(*) FROM cases WHERE status = 'pending'"), 4 - done);
 
-  const RunResult resume = run_motopt("run " + kStudy + " --jobs 2 --db " + quote(db.string()) + " --quiet");
+  const RunResult resume = run_motopt("run " + kStudy + " --jobs 2 --db " + shell_quote(db.string()) + " --quiet");
   timing("resume ci-small --jobs 2 after SIGTERM", resume.wall);
   ASSERT_EQ(resume.exit_code, 0) << resume.err;
   EXPECT_FALSE(contains(resume.err, "left running")) << resume.err;  // none was
@@ -658,7 +623,7 @@ TEST(CliRunTest, CtrlCToTheProcessGroupStopsWithStatus130) {
 
 TEST(CliRunTest, FailedCasesWaitForRetryFailed) {
   const fs::path db = fresh_dir("retry") / "r.sqlite";
-  const std::string run = "run " + kTwo + " --jobs 2 --db " + quote(db.string()) + " --quiet";
+  const std::string run = "run " + kTwo + " --jobs 2 --db " + shell_quote(db.string()) + " --quiet";
   // 1. A 10 ms limit per case: the runner kills every worker.
   const RunResult timed_out = run_motopt(run + " --timeout 0.01");
   timing("run ci-two --timeout 0.01 (every case fails)", timed_out.wall);
@@ -692,7 +657,7 @@ TEST(CliRunErrorTest, MalformedStudyExitsWith2AndOneLineBeforeTouchingAnyDatabas
     SCOPED_TRACE(f);
     const std::string path = "tests/data/studies/" + f;
     const fs::path db = dir / (f + ".sqlite");
-    expect_one_line_error(run_motopt("run " + path + " --jobs 1 --db " + quote(db.string())), path);
+    expect_one_line_error(run_motopt("run " + path + " --jobs 1 --db " + shell_quote(db.string())), path);
     EXPECT_FALSE(fs::exists(db));
     EXPECT_FALSE(fs::exists(db.string() + ".lock"));
     expect_one_line_error(run_motopt("plan " + path), path);
@@ -708,7 +673,7 @@ TEST(CliRunErrorTest, CorruptDatabaseExitsWith2AndIsLeftUntouched) {
     std::ofstream(db, std::ios::binary) << bytes;
   }
   ASSERT_EQ(slurp(db), bytes);
-  const RunResult r = run_motopt("run " + kTwo + " --jobs 1 --db " + quote(db.string()) + " --quiet");
+  const RunResult r = run_motopt("run " + kTwo + " --jobs 1 --db " + shell_quote(db.string()) + " --quiet");
   expect_one_line_error(r, db.string() + ": not a motopt results database");
   EXPECT_EQ(slurp(db), bytes) << "the file was modified";
   EXPECT_FALSE(fs::exists(db.string() + "-wal"));
@@ -722,7 +687,7 @@ TEST(CliRunErrorTest, SecondRunnerOnTheSameDatabaseExitsWith2) {
   ASSERT_TRUE(eventually([&] { return read_count(db, "SELECT count(*) FROM cases WHERE status = 'running'").value_or(0) >= 1; }))
       << "the first runner started no case";
   const auto before = snapshot(db);
-  const RunResult second = run_motopt("run " + kTwo + " --jobs 1 --db " + quote(db.string()) + " --quiet");
+  const RunResult second = run_motopt("run " + kTwo + " --jobs 1 --db " + shell_quote(db.string()) + " --quiet");
   expect_one_line_error(second, "another motopt run");
   EXPECT_TRUE(contains(second.err, db.string())) << second.err;
   EXPECT_FALSE(first.wait(0).has_value()) << "the first runner ended";

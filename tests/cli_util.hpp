@@ -1,0 +1,66 @@
+#pragma once
+// Running the built motopt binary from tests: one copy for every CLI test file.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace motopt::test {
+
+/// A whole file's bytes ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct RunResult {
+  int exit_code = -1;  // -1 when killed by a signal
+  std::string out, err;
+  double wall = 0;     // s
+};
+
+inline std::string shell_quote(const std::string& s) { return "'" + s + "'"; }
+
+/// Runs `motopt ARGS` from the source directory with no stdin, stdout and stderr redirected to
+/// temp files. ARGS is shell text: quote paths that need it.
+inline RunResult run_motopt(const std::string& args) {
+  static int counter = 0;
+  const std::string stem = "motopt_cli_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / (stem + ".out");
+  const std::filesystem::path err = std::filesystem::temp_directory_path() / (stem + ".err");
+  const std::string cmd = "cd " + shell_quote(MOTOPT_SOURCE_DIR) + " && " + shell_quote(MOTOPT_BINARY) + " " + args +
+                          " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string()) + " </dev/null";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+/// Exit code 2, nothing on stdout, exactly one line on stderr starting with "motopt: error:".
+inline void expect_one_line_error(const RunResult& r, const std::string& must_contain) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_EQ(r.err.rfind("motopt: error:", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.back(), '\n');
+  EXPECT_NE(r.err.find(must_contain), std::string::npos) << "stderr: " << r.err << "expected to contain: " << must_contain;
+}
+
+}  // namespace motopt::test
