@@ -117,7 +117,6 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   for (int k = 0; k < nq; ++k) all_joints_[k] = k;
   P_.resize(spline_.num_params(), nq);
   cq_.resize(nq), cqd_.resize(nq), cqdd_.resize(nq);
-  dg_du_.resize(nq), dg_dq_.resize(nq), dg_dqd_.resize(nq), dg_dqdd_.resize(nq);
   build_instants();
   build_rows();
 }
@@ -352,34 +351,12 @@ double MotionProblem::objective(const double* x) { return integral(x, c_.criteri
 void MotionProblem::objective_gradient(const double* x, double* grad) {
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
-  const int np = spline_.num_params(), nq = model_.nq;
-  const double tf_now = tf(x);
   std::fill(grad, grad + n_, 0.0);
-  double sum = 0.0, dsum_dtf = 0.0;
-  Eigen::VectorXd &dg_du = dg_du_, &dg_dq = dg_dq_, &dg_dqd = dg_dqd_, &dg_dqdd = dg_dqdd_;
-  for (size_t i = 0; i < instants_.size(); ++i) {
-    const double wq = quad_weight_[i];
-    if (wq == 0.0) continue;
-    const InstantState& st = instants_[i];
-    const auto& u = st.data.tau;
-    sum += wq * integrand(st, c_.criterion);
-    if (c_.criterion == Criterion::kEnergy) {
-      dg_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
-      dg_dqd = u;  // the u·q̇ term's direct q̇ dependence
-    } else {
-      dg_du = 2.0 * u;
-      dg_dqd.setZero();
-    }
-    dg_dq.noalias() = st.data.dtau_dq.transpose() * dg_du;
-    dg_dqd.noalias() += st.data.dtau_dqd.transpose() * dg_du;
-    dg_dqdd.noalias() = st.data.dtau_dqdd.transpose() * dg_du;
-    for (int j = 0; j < nq; ++j)
-      for (int l = 0; l < st.w.count; ++l)
-        grad[j * np + st.w.index[l]] +=
-            tf_now * wq * (dg_dq[j] * st.w.w[l] + dg_dqd[j] * st.w.dw[l] / tf_now + dg_dqdd[j] * st.w.ddw[l] / (tf_now * tf_now));
-    dsum_dtf += wq * (-dg_dqd.dot(st.qd) - 2.0 * dg_dqdd.dot(st.qdd)) / tf_now;
-  }
-  if (c_.tf_free) grad[n_ - 1] = sum + tf_now * dsum_dtf;  // C = tf · Σ w g
+  const double tf_now = tf(x);
+  for (size_t i = 0; i < instants_.size(); ++i)  // C = tf · Σ w_i g_i: the objective share of each instant
+    if (quad_weight_[i] != 0.0)
+      add_instant_lagrangian_gradient(static_cast<int>(i), instants_[i], tf_now, 1.0, nullptr, cq_.data(), cqd_.data(),
+                                      cqdd_.data(), grad);
 }
 
 Vector6 MotionProblem::contact_coefficients(Kind k) const {
@@ -548,7 +525,7 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& s
     }
   };
   if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
-    // Objective share: tf · w_i · g(state_i), as in objective_gradient.
+    // Objective share: tf · w_i · g(state_i); ∂/∂tf also through q̇ = q'/tf, q̈ = q''/tf².
     const auto& u = st.data.tau;
     Eigen::Map<Eigen::VectorXd> dg_dq(cq, nq), dg_dqd(cqd, nq), dg_dqdd(cqdd, nq);
     thread_local Eigen::VectorXd dg_du;  // scratch, sized once per thread
@@ -561,6 +538,7 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& s
     scatter(all_joints_, sigma * tf_now * wq, true);
     if (c_.tf_free) out[n_ - 1] += sigma * wq * integrand(st, c_.criterion);
   }
+  if (!lambda) return;  // the objective alone
   for (int r : rows_at_instant_[i]) {
     if (lambda[r] == 0.0) continue;
     row_gradient(rows_[r], st, cq, cqd, cqdd);

@@ -156,7 +156,6 @@ class MotionProblem {
   bool values_valid_ = false, derivatives_valid_ = false;
   Eigen::MatrixXd P_;
   Eigen::VectorXd cq_, cqd_, cqdd_;
-  Eigen::VectorXd dg_du_, dg_dq_, dg_dqd_, dg_dqdd_;         // scratch of objective_gradient
   // Hessian by differences: per instant, its rows, its share of ∇L at x, and scratch states.
   std::vector<std::vector<int>> rows_at_instant_;
   std::vector<std::vector<int>> instants_of_param_;  // per spline parameter index l: instants where it is live
@@ -165,7 +164,8 @@ class MotionProblem {
   std::vector<Eigen::VectorXd> hess_cols_;            // one scratch column per thread
   Eigen::MatrixXd hess_full_;                         // the n × n difference Hessian before symmetrizing
   std::vector<int> all_instants_;
-  /// Adds instant st's share of ∇(σ f + Σ λ g) (objective term of instant i and the rows at i) to out.
+  /// Adds instant st's share of ∇(σ f + Σ λ g) (objective term of instant i and the rows at i) to
+  /// out; `lambda` null: the objective's share only. cq, cqd, cqdd: nq scratch values each.
   void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                        double* cq, double* cqd, double* cqdd, double* out) const;
   double eval_seconds_ = 0.0;
