@@ -35,6 +35,18 @@ inline toml::table parse_file(const std::string& path) {
   }
 }
 
+/// Parses TOML text read from `path` (nodes remember `path` and their lines); a syntax error
+/// becomes InputError "PATH:LINE:COL: message".
+inline toml::table parse_text(const std::string& text, const std::string& path) {
+  try {
+    return toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw InputError(path + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
+                     ": TOML syntax error: " + std::string(e.description()));
+  }
+}
+
 /// Rejects keys of `table` not in `allowed`.
 inline void check_keys(const std::string& file, const toml::table& table, const std::string& prefix,
                        const std::set<std::string>& allowed) {

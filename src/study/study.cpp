@@ -144,7 +144,7 @@ Study load_study(const std::string& path) {
     s << in.rdbuf();
     st.text = s.str();
   }
-  toml::table doc = tu::parse_file(path);
+  toml::table doc = tu::parse_text(st.text, path);
   if (!doc.contains("base") && doc.contains("robot")) {
     // A case file is a study of one case: itself.
     toml::table one{{"base", std::filesystem::path(path).filename().string()}};
