@@ -57,6 +57,8 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"empty_joint_range.toml", {"RLEG_JOINT3", "empty range"}},
                       BadCase{"bad_ipopt_option.toml", {"solver.ipopt.no_such_option", "Ipopt rejects"}},
                       BadCase{"syntax_error.toml", {":4:", "TOML syntax error"}},
+                      BadCase{"com_equal_same_instant.toml", {":5:", "constraints.com_equal[0].at", "two different"}},
+                      BadCase{"com_equal_bad_axes.toml", {":6:", "constraints.com_equal[0].axes", "subset of"}},
                       BadCase{"missing_urdf.toml", {"robot.urdf", "no such file", "none.urdf"}},
                       BadCase{"unknown_support.toml", {"robot.support_link", "NOT_A_LINK", "is not a link"}}),
     [](const auto& info) {
@@ -66,12 +68,14 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Case, OverridesSetAnyKeyByDottedPathAndRejectTypos) {
   const std::string kick = std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml";
-  const Case c = load_case(kick, {"friction.cr=12.5", "constraints.com[1].position=[0.0, 0.0, 0.72]", "solver.hessian=lbfgs"});
+  const Case c = load_case(kick, {"friction.cr=12.5", "constraints.position[1].position=[0.3, 0.19, 0.22]",
+                                  "constraints.com_equal[0].axes=\"xz\"", "solver.hessian=lbfgs"});
   EXPECT_DOUBLE_EQ(c.cr, 12.5);
-  EXPECT_DOUBLE_EQ(c.com_positions[1].position.z(), 0.72);
+  EXPECT_DOUBLE_EQ(c.positions[1].position.x(), 0.3);
+  EXPECT_EQ(c.com_equalities[0].axes, "xz");
   EXPECT_EQ(c.hessian, "lbfgs");  // a bare word is a string
   EXPECT_THROW(load_case(kick, {"friction.crr=1"}), InputError);
-  EXPECT_THROW(load_case(kick, {"constraints.com[7].at=0.5"}), InputError);
+  EXPECT_THROW(load_case(kick, {"constraints.position[7].at=0.5"}), InputError);
   EXPECT_THROW(load_case(kick, {"no_equals_sign"}), InputError);
 }
 

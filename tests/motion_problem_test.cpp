@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "dynamics/rnea.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 #include "test_util.hpp"
@@ -93,6 +94,35 @@ TEST(MotionProblem, TorqueSquaredCriterionAndFixedTfGradients) {
   EXPECT_FALSE(p.tf_free());
   std::mt19937 rng(12);
   check_derivatives(p, random_point(p, rng));
+}
+
+// A CoM equality between two instants: one row per axis, value CoM(s_a) − CoM(s_b) computed here
+// from the sampled motion, Jacobian over the union of both instants' live parameters (overlapping
+// at s = 0.2 and 0.3) and nothing else.
+TEST(MotionProblem, ComEqualityRowsCompareTheCentreOfMassAtTwoInstants) {
+  const Case c = load_case(std::string(MOTOPT_SOURCE_DIR) + "/tests/data/cases/com_equal_only.toml");
+  const Model model = solver::load_case_model(c);
+  MotionProblem p(c, model);
+  ASSERT_EQ(p.num_constraints(), 4);  // x, y, z for [0.2, 0.3]; z (the default) for [1, 0]
+  std::mt19937 rng(5);
+  const std::vector<double> x = random_point(p, rng);
+  std::vector<double> g(4);
+  p.constraints(x.data(), g.data());
+  auto com_at = [&](double s) {
+    InstantState st(model);
+    const Eigen::MatrixXd P = p.params(x.data());
+    trajectory::PointToPointSpline spline(c.npj);
+    st.w = spline.weights(s);
+    st.q.setZero();
+    for (int l = 0; l < st.w.count; ++l) st.q += st.w.w[l] * P.row(st.w.index[l]).transpose();
+    dynamics::forward_kinematics(model, st.data, st.q);
+    return dynamics::center_of_mass(model, st.data);
+  };
+  const Vector3 d = com_at(0.2) - com_at(0.3);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(g[a], d[a], 1e-12);
+  EXPECT_NEAR(g[3], com_at(1.0).z() - com_at(0.0).z(), 1e-12);
+  EXPECT_GT(std::abs(g[3]), 1e-3);  // the random point does not satisfy it by accident
+  check_derivatives(p, x);
 }
 
 TEST(MotionProblem, EveryFamilyHasRowsInTheKick) {

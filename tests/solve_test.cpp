@@ -115,6 +115,10 @@ TEST(Solve, KickWithAndWithoutKneeBendConvergesToOptimalSolutionFound) {
   // Lifting a lower bound can only widen the feasible set: the straight-knee optimum is no worse
   // (up to solver tolerance and local minima, which would show here).
   EXPECT_LE(k.straight.energy, k.bent.energy * (1 + 1e-4));
+  // A straight support leg carries the weight through its joint axes; bent by 20°, the knee motor
+  // holds the body's weight on a lever of ~0.05 m, which the Joule term of eq. (20) pays for over the
+  // whole motion (paper: ≈3× the energy). Clearly more here means at least 30% more.
+  EXPECT_GT(k.bent.energy, 1.3 * k.straight.energy);
   std::printf("kick energy: knee >= 20 deg %.4f J (%d it, %.2f s), free knee %.4f J (%d it, %.2f s)\n", k.bent.energy,
               k.bent.iterations, k.bent.time_total, k.straight.energy, k.straight.iterations, k.straight.time_total);
 }

@@ -77,11 +77,13 @@ toml::table to_table(const Case& c, const std::string& urdf_given, const std::st
                                    {"upper_deg", joint_map_table(c.upper_deg)}}},
       {"actuator", toml::table{{"enabled", c.actuator_limits}, {"velocity_limits", c.velocity_limits}}},
       {"fixed_joints", toml::table{{"value_deg", joint_map_table(c.fixed_deg)}}}};
-  toml::array pos, com, hs, ori;
+  toml::array pos, com, com_eq, hs, ori;
   for (const auto& p : c.positions)
     pos.push_back(toml::table{{"link", p.link}, {"at", p.at}, {"position", vec3_array(p.position)}, {"axes", p.axes}});
   for (const auto& p : c.com_positions)
     com.push_back(toml::table{{"at", p.at}, {"position", vec3_array(p.position)}, {"axes", p.axes}});
+  for (const auto& q : c.com_equalities)
+    com_eq.push_back(toml::table{{"at", toml::array{q.at_a, q.at_b}}, {"axes", q.axes}});
   for (const auto& h : c.half_spaces)
     hs.push_back(toml::table{{"link", h.link}, {"normal", vec3_array(h.normal)}, {"point", vec3_array(h.point)}});
   for (const auto& o : c.orientations) {
@@ -89,6 +91,7 @@ toml::table to_table(const Case& c, const std::string& urdf_given, const std::st
   }
   if (!pos.empty()) constraints.insert("position", pos);
   if (!com.empty()) constraints.insert("com", com);
+  if (!com_eq.empty()) constraints.insert("com_equal", com_eq);
   if (!hs.empty()) constraints.insert("half_space", hs);
   if (!ori.empty()) constraints.insert("orientation", ori);
   toml::table ipopt;
@@ -195,7 +198,7 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
   if (const toml::table* t = optional_table(file, doc, "", "constraints")) {
     const std::string p = "constraints.";
     tu::check_keys(file, *t, p,
-                   {"joint_limits", "actuator", "fixed_joints", "position", "com", "half_space", "orientation"});
+                   {"joint_limits", "actuator", "fixed_joints", "position", "com", "com_equal", "half_space", "orientation"});
     if (const toml::table* j = optional_table(file, *t, p, "joint_limits")) {
       const std::string pj = p + "joint_limits.";
       tu::check_keys(file, *j, pj, {"enabled", "lower_deg", "upper_deg"});
@@ -218,6 +221,12 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
       require(at >= 0.0 && at <= 1.0, file, e, pe, "at", "must be in [0, 1] (fraction of tf)");
       return at;
     };
+    auto require_axes = [&](const toml::table& e, const std::string& pe, const std::string& axes) {
+      const bool axes_ok = !axes.empty() && axes.size() <= 3 && std::all_of(axes.begin(), axes.end(), [&](char a) {
+        return (a == 'x' || a == 'y' || a == 'z') && std::count(axes.begin(), axes.end(), a) == 1;
+      });
+      require(axes_ok, file, e, pe, "axes", "expected a subset of \"xyz\" such as \"z\" or \"xy\"");
+    };
     for (const std::string family : {"position", "com"}) {
       const toml::array* arr = optional_array_of_tables(file, *t, p, family);
       for (size_t i = 0; arr && i < arr->size(); ++i) {
@@ -228,12 +237,22 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
         else tu::check_keys(file, e, pe, {"link", "at", "position", "axes"});
         PositionSpec ps{com ? "" : tu::get_string(file, e, pe, "link"), read_at(e, pe),
                         get_vec3(file, e, pe, "position"), tu::get_string_or(file, e, pe, "axes", "xyz")};
-        const bool axes_ok = !ps.axes.empty() && ps.axes.size() <= 3 &&
-                             std::all_of(ps.axes.begin(), ps.axes.end(), [&](char a) {
-                               return (a == 'x' || a == 'y' || a == 'z') && std::count(ps.axes.begin(), ps.axes.end(), a) == 1;
-                             });
-        require(axes_ok, file, e, pe, "axes", "expected a subset of \"xyz\" such as \"z\" or \"xy\"");
+        require_axes(e, pe, ps.axes);
         (com ? c.com_positions : c.positions).push_back(ps);
+      }
+    }
+    if (const toml::array* arr = optional_array_of_tables(file, *t, p, "com_equal")) {
+      for (size_t i = 0; i < arr->size(); ++i) {
+        const toml::table& e = *(*arr)[i].as_table();
+        const std::string pe = p + "com_equal[" + std::to_string(i) + "].";
+        tu::check_keys(file, e, pe, {"at", "axes"});
+        const std::vector<double> at = tu::get_number_list(file, e, pe, "at");
+        require(at.size() == 2 && at[0] >= 0.0 && at[0] <= 1.0 && at[1] >= 0.0 && at[1] <= 1.0 &&
+                    std::abs(at[0] - at[1]) > 1e-6,
+                file, e, pe, "at", "expected two different fractions of tf in [0, 1], such as [0.0, 1.0]");
+        ComEqualSpec q{at[0], at[1], tu::get_string_or(file, e, pe, "axes", "z")};
+        require_axes(e, pe, q.axes);
+        c.com_equalities.push_back(q);
       }
     }
     if (const toml::array* arr = optional_array_of_tables(file, *t, p, "half_space")) {

@@ -20,6 +20,10 @@ struct PositionSpec {      // eq. (16): p_W_link(q(at·tf)) = position, on the c
   Vector3 position = Vector3::Zero();
   std::string axes = "xyz";  // which world coordinates are imposed
 };
+struct ComEqualSpec {      // the centre of mass at s = at[0] equals the one at s = at[1], on the chosen axes
+  double at_a = 0.0, at_b = 1.0;
+  std::string axes = "z";
+};
 struct HalfSpaceSpec {     // eq. (17): normal · p_W_link(q(t_k)) ≤ normal · point, every instant
   std::string link;
   Vector3 normal = Vector3::UnitZ();
@@ -69,6 +73,7 @@ struct Case {
   bool velocity_limits = true;
   std::vector<PositionSpec> positions;
   std::vector<PositionSpec> com_positions;   // eq. (16) applied to the centre of mass (link empty)
+  std::vector<ComEqualSpec> com_equalities;  // CoM at two instants equal (e.g. same height at both ends)
   std::vector<HalfSpaceSpec> half_spaces;
   std::vector<OrientationSpec> orientations;
   std::map<std::string, double> fixed_deg;     // eq. (19)

@@ -129,6 +129,7 @@ void MotionProblem::build_instants() {
   for (int m = 0; m <= M; ++m) s.push_back(static_cast<double>(m) / M);
   for (const auto& p : c_.positions) s.push_back(p.at);
   for (const auto& p : c_.com_positions) s.push_back(p.at);
+  for (const auto& q : c_.com_equalities) s.push_back(q.at_a), s.push_back(q.at_b);
   for (const auto& o : c_.orientations) s.push_back(o.at);
   std::sort(s.begin(), s.end());
   std::vector<double> unique;
@@ -216,6 +217,22 @@ void MotionProblem::build_rows() {
       rows_.push_back({Kind::kCom, Family::kPosition, instant_of(c_.com_positions[p].at), static_cast<int>(p), a,
                        target, target, false, false, all, 0});
     }
+  for (size_t q = 0; q < c_.com_equalities.size(); ++q) {
+    const ComEqualSpec& spec = c_.com_equalities[q];
+    const int a = instant_of(spec.at_a), b = instant_of(spec.at_b);
+    std::vector<int> live2;
+    for (const int i : {a, b})
+      for (int l = 0; l < instants_[i].w.count; ++l) live2.push_back(instants_[i].w.index[l]);
+    std::sort(live2.begin(), live2.end());
+    live2.erase(std::unique(live2.begin(), live2.end()), live2.end());
+    for (int axis = 0; axis < 3; ++axis) {
+      if (spec.axes.find("xyz"[axis]) == std::string::npos) continue;
+      Row r{Kind::kComEqual, Family::kPosition, a, static_cast<int>(q), axis, 0.0, 0.0, false, false, all, 0};
+      r.instant2 = b;
+      r.live2 = live2;
+      rows_.push_back(std::move(r));
+    }
+  }
   for (size_t o = 0; o < c_.orientations.size(); ++o) {
     const int body = model_.links[orientation_link_[o]].body;
     const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
@@ -227,7 +244,8 @@ void MotionProblem::build_rows() {
   nnz_ = 0;
   for (Row& r : rows_) {
     r.jac_begin = nnz_;
-    nnz_ += static_cast<int>(r.joints.size()) * instants_[r.instant].w.count + (r.tf_dependent && c_.tf_free ? 1 : 0);
+    const int live = r.instant2 < 0 ? instants_[r.instant].w.count : static_cast<int>(r.live2.size());
+    nnz_ += static_cast<int>(r.joints.size()) * live + (r.tf_dependent && c_.tf_free ? 1 : 0);
   }
 }
 
@@ -276,8 +294,13 @@ void MotionProblem::jacobian_structure(int* rows, int* cols) const {
     const Row& r = rows_[i];
     const auto& w = instants_[r.instant].w;
     int e = r.jac_begin;
-    for (int j : r.joints)
+    for (int j : r.joints) {
+      if (r.instant2 >= 0) {
+        for (int l : r.live2) rows[e] = static_cast<int>(i), cols[e++] = j * np + l;
+        continue;
+      }
       for (int l = 0; l < w.count; ++l) rows[e] = static_cast<int>(i), cols[e++] = j * np + w.index[l];
+    }
     if (r.tf_dependent && c_.tf_free) rows[e] = static_cast<int>(i), cols[e++] = n_ - 1;
   }
 }
@@ -285,6 +308,12 @@ void MotionProblem::jacobian_structure(int* rows, int* cols) const {
 Eigen::MatrixXd MotionProblem::params(const double* x) const {
   // Column j holds joint j's parameters: x is laid out joint after joint.
   return Eigen::Map<const Eigen::MatrixXd>(x, spline_.num_params(), model_.nq);
+}
+
+double MotionProblem::weight_of(const InstantState& st, int param) const {
+  for (int l = 0; l < st.w.count; ++l)
+    if (st.w.index[l] == param) return st.w.w[l];
+  return 0.0;
 }
 
 void MotionProblem::set_state(InstantState& st, const Eigen::MatrixXd& P, double tf) const {
@@ -394,7 +423,8 @@ double MotionProblem::row_value(const Row& r, const InstantState& st) const {
     case Kind::kCopYMax:
     case Kind::kCopYMin: return contact_coefficients(r.kind).dot(d.base_wrench);
     case Kind::kPosition: return dynamics::link_pose(model_, d, position_link_[r.index]).p[r.component];
-    case Kind::kCom: return dynamics::center_of_mass(model_, d)[r.component];
+    case Kind::kCom:
+    case Kind::kComEqual: return dynamics::center_of_mass(model_, d)[r.component];
     case Kind::kHalfSpace:
       return c_.half_spaces[r.index].normal.dot(dynamics::link_pose(model_, d, half_space_link_[r.index]).p);
     case Kind::kOrientation: {
@@ -460,7 +490,8 @@ void MotionProblem::row_gradient(const Row& r, const InstantState& st, double* c
       }
       return;
     }
-    case Kind::kCom: {
+    case Kind::kCom:
+    case Kind::kComEqual: {
       thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
       J_com.resize(3, model_.nq);
       dynamics::center_of_mass_jacobian(model_, d, J_com);
@@ -483,7 +514,11 @@ void MotionProblem::row_gradient(const Row& r, const InstantState& st, double* c
 void MotionProblem::constraints(const double* x, double* g) {
   ensure(x, false);
   Stopwatch sw(eval_seconds_);
-  for (size_t i = 0; i < rows_.size(); ++i) g[i] = row_value(rows_[i], instants_[rows_[i].instant]);
+  for (size_t i = 0; i < rows_.size(); ++i) {
+    const Row& r = rows_[i];
+    g[i] = row_value(r, instants_[r.instant]);
+    if (r.instant2 >= 0) g[i] -= row_value(r, instants_[r.instant2]);
+  }
 }
 
 void MotionProblem::jacobian(const double* x, double* values) {
@@ -495,6 +530,15 @@ void MotionProblem::jacobian(const double* x, double* values) {
     row_gradient(r, st, cq_.data(), cqd_.data(), cqdd_.data());
     int e = r.jac_begin;
     const int n = static_cast<int>(r.joints.size());
+    if (r.instant2 >= 0) {  // q-only rows (kComEqual): ∂/∂p = cq_a w_a(p) − cq_b w_b(p)
+      const InstantState& st2 = instants_[r.instant2];
+      thread_local Eigen::VectorXd cq2, cqd2, cqdd2;
+      cq2.resize(model_.nq), cqd2.resize(model_.nq), cqdd2.resize(model_.nq);
+      row_gradient(r, st2, cq2.data(), cqd2.data(), cqdd2.data());
+      for (int k = 0; k < n; ++k)
+        for (int l : r.live2) values[e++] = cq_[k] * weight_of(st, l) - cq2[k] * weight_of(st2, l);
+      continue;
+    }
     for (int k = 0; k < n; ++k)
       for (int l = 0; l < st.w.count; ++l)
         values[e++] = cq_[k] * st.w.w[l] + cqd_[k] * st.w.dw[l] / tf_now + cqdd_[k] * st.w.ddw[l] / (tf_now * tf_now);
@@ -542,7 +586,8 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& s
   for (int r : rows_at_instant_[i]) {
     if (lambda[r] == 0.0) continue;
     row_gradient(rows_[r], st, cq, cqd, cqdd);
-    scatter(rows_[r].joints, lambda[r], rows_[r].tf_dependent);
+    const double sign = rows_[r].instant2 == i ? -1.0 : 1.0;  // a two-instant row: value(instant) − value(instant2)
+    scatter(rows_[r].joints, sign * lambda[r], rows_[r].tf_dependent);
   }
 }
 
@@ -551,7 +596,10 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   const int threads = std::max(1, c_.threads);
   if (rows_at_instant_.empty()) {
     rows_at_instant_.assign(count, {});
-    for (size_t r = 0; r < rows_.size(); ++r) rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
+    for (size_t r = 0; r < rows_.size(); ++r) {
+      rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
+      if (rows_[r].instant2 >= 0) rows_at_instant_[rows_[r].instant2].push_back(static_cast<int>(r));
+    }
     instants_of_param_.assign(np, {});
     for (int i = 0; i < count; ++i)
       for (int l = 0; l < instants_[i].w.count; ++l) instants_of_param_[instants_[i].w.index[l]].push_back(i);

@@ -108,7 +108,7 @@ class MotionProblem {
 
  private:
   enum class Kind { kJointLimit, kActuator, kVelocity, kFrictionCone, kTakeOff, kCopXMax, kCopXMin, kCopYMax,
-                    kCopYMin, kPosition, kCom, kHalfSpace, kOrientation };
+                    kCopYMin, kPosition, kCom, kComEqual, kHalfSpace, kOrientation };
   struct Row {
     Kind kind;
     Family family;
@@ -120,7 +120,12 @@ class MotionProblem {
     bool tf_dependent;    // through q̇, q̈
     std::vector<int> joints;
     int jac_begin;
+    // A row comparing two instants (kComEqual): value(instant) − value(instant2); its Jacobian
+    // covers, per joint, the union `live2` of the spline parameters live at either instant.
+    int instant2 = -1;
+    std::vector<int> live2 = {};
   };
+  double weight_of(const InstantState& st, int param) const;
 
   void build_instants();
   void build_rows();
