@@ -143,9 +143,44 @@ TEST(MotionProblem, EveryFamilyHasRowsInTheKick) {
 namespace motopt::problem {
 namespace {
 
-// The Lagrangian Hessian (forward differences of the analytic gradients, spline locality) against
-// central differences of the analytic Lagrangian gradient assembled independently from
-// objective_gradient and jacobian.
+// The Lagrangian Hessian (differences of the analytic state gradients, spline locality, the exact
+// q̈–q̈ block) against central differences of the analytic Lagrangian gradient assembled
+// independently from objective_gradient and jacobian: the whole Lagrangian with 1 and 2 threads,
+// then the criterion alone and each row family alone, so a small family's curvature is not hidden
+// under the criterion's.
+void check_hessian(MotionProblem& p, const std::vector<double>& x, double sigma, const std::vector<double>& lambda,
+                   const std::string& what) {
+  const int n = p.num_variables(), nnz = p.num_jacobian_nonzeros();
+  std::vector<double> H(p.num_hessian_nonzeros());
+  p.lagrangian_hessian(x.data(), sigma, lambda.data(), H.data());
+  std::vector<int> rows(nnz), cols(nnz);
+  p.jacobian_structure(rows.data(), cols.data());
+  auto grad_L = [&](const std::vector<double>& xx) {
+    std::vector<double> g(n), jac(nnz);
+    p.objective_gradient(xx.data(), g.data());
+    for (double& v : g) v *= sigma;
+    p.jacobian(xx.data(), jac.data());
+    for (int e = 0; e < nnz; ++e) g[cols[e]] += lambda[rows[e]] * jac[e];
+    return g;
+  };
+  Eigen::MatrixXd ref(n, n);
+  for (int v = 0; v < n; ++v) {
+    const double h = 1e-5 * std::max(1.0, std::abs(x[v]));
+    std::vector<double> xp = x, xm = x;
+    xp[v] += h, xm[v] -= h;
+    const auto gp = grad_L(xp), gm = grad_L(xm);
+    for (int k = 0; k < n; ++k) ref(k, v) = (gp[k] - gm[k]) / (2 * h);
+  }
+  ref = 0.5 * (ref + ref.transpose()).eval();
+  const double scale = ref.cwiseAbs().maxCoeff();
+  ASSERT_GT(scale, 0.0) << what << ": no curvature to check";
+  int e = 0;
+  for (int r = 0; r < n; ++r)
+    for (int col = 0; col <= r; ++col, ++e)
+      // Forward differences with h ≈ 1.5e-8: error ≈ h·|∇³L| + ε·|∇L|/h ≈ 1e-6 relative.
+      ASSERT_NEAR(H[e], ref(r, col), 1e-4 * scale) << "H(" << r << "," << col << ") " << what;
+}
+
 TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
   Case c = load_case(std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml",
                      {"motion.npj=7", "discretization.constraint_instants=5", "discretization.integration_points=21"});
@@ -154,37 +189,19 @@ TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
     c.threads = threads;
     MotionProblem p(c, model);
     std::mt19937 rng(21);
-    const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_jacobian_nonzeros();
-    std::vector<double> x = random_point(p, rng), lambda(m), H(p.num_hessian_nonzeros());
+    std::vector<double> x = random_point(p, rng), lambda(p.num_constraints());
     std::uniform_real_distribution<double> u(-1, 1);
     for (double& l : lambda) l = u(rng);
-    const double sigma = 0.7;
-    p.lagrangian_hessian(x.data(), sigma, lambda.data(), H.data());
-    std::vector<int> rows(nnz), cols(nnz);
-    p.jacobian_structure(rows.data(), cols.data());
-    auto grad_L = [&](const std::vector<double>& xx) {
-      std::vector<double> g(n), jac(nnz);
-      p.objective_gradient(xx.data(), g.data());
-      for (double& v : g) v *= sigma;
-      p.jacobian(xx.data(), jac.data());
-      for (int e = 0; e < nnz; ++e) g[cols[e]] += lambda[rows[e]] * jac[e];
-      return g;
-    };
-    Eigen::MatrixXd ref(n, n);
-    for (int v = 0; v < n; ++v) {
-      const double h = 1e-5 * std::max(1.0, std::abs(x[v]));
-      std::vector<double> xp = x, xm = x;
-      xp[v] += h, xm[v] -= h;
-      const auto gp = grad_L(xp), gm = grad_L(xm);
-      for (int k = 0; k < n; ++k) ref(k, v) = (gp[k] - gm[k]) / (2 * h);
+    check_hessian(p, x, 0.7, lambda, "Lagrangian, threads " + std::to_string(threads));
+    if (threads == 2) continue;
+    check_hessian(p, x, 1.0, std::vector<double>(lambda.size(), 0.0), "criterion alone");
+    for (int f = 0; f < static_cast<int>(Family::kCount); ++f) {
+      std::vector<double> only(lambda.size(), 0.0);
+      for (int r = 0; r < p.num_constraints(); ++r)
+        if (static_cast<int>(p.row_family(r)) == f) only[r] = lambda[r];
+      if (f == static_cast<int>(Family::kJointLimits)) continue;  // linear rows: no curvature
+      check_hessian(p, x, 0.0, only, std::string(family_name(static_cast<Family>(f))) + " rows alone");
     }
-    ref = 0.5 * (ref + ref.transpose()).eval();
-    const double scale = std::max(1.0, ref.cwiseAbs().maxCoeff());
-    int e = 0;
-    for (int r = 0; r < n; ++r)
-      for (int col = 0; col <= r; ++col, ++e)
-        // Forward differences with h ≈ 1.5e-8: error ≈ h·|∇³L| + ε·|∇L|/h ≈ 1e-6 relative.
-        ASSERT_NEAR(H[e], ref(r, col), 1e-4 * scale) << "H(" << r << "," << col << ") threads " << threads;
   }
 }
 

@@ -241,6 +241,11 @@ void MotionProblem::build_rows() {
                        static_cast<int>(o), a, 0.0, 0.0, false, false, joints, 0});
   }
   std::stable_sort(rows_.begin(), rows_.end(), [](const Row& a, const Row& b) { return a.family < b.family; });
+  rows_at_instant_.assign(instants_.size(), {});
+  for (size_t r = 0; r < rows_.size(); ++r) {
+    rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
+    if (rows_[r].instant2 >= 0) rows_at_instant_[rows_[r].instant2].push_back(static_cast<int>(r));
+  }
   nnz_ = 0;
   for (Row& r : rows_) {
     r.jac_begin = nnz_;
@@ -550,111 +555,170 @@ void MotionProblem::jacobian(const double* x, double* values) {
   }
 }
 
-void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& st, double tf_now, double sigma,
-                                                    const double* lambda, double* cq, double* cqd, double* cqdd,
-                                                    double* out) const {
-  const int np = spline_.num_params(), nq = model_.nq;
-  auto scatter = [&](const std::vector<int>& joints, double scale, bool tf_dependent) {
-    const int n = static_cast<int>(joints.size());
-    for (int k = 0; k < n; ++k) {
-      const int j = joints[k];
-      for (int l = 0; l < st.w.count; ++l)
-        out[j * np + st.w.index[l]] += scale * (cq[k] * st.w.w[l] + cqd[k] * st.w.dw[l] / tf_now +
-                                                cqdd[k] * st.w.ddw[l] / (tf_now * tf_now));
-    }
-    if (tf_dependent && c_.tf_free) {
-      double d = 0.0;
-      for (int k = 0; k < n; ++k) d -= (cqd[k] * st.qd[joints[k]] + 2.0 * cqdd[k] * st.qdd[joints[k]]) / tf_now;
-      out[n_ - 1] += scale * d;
-    }
-  };
+void MotionProblem::instant_state_gradient(int i, const InstantState& st, double tf_now, double sigma,
+                                           const double* lambda, double* cq, double* cqd, double* cqdd,
+                                           double* out) const {
+  const int nq = model_.nq;
+  Eigen::Map<Eigen::VectorXd> g(out, 3 * nq);
+  g.setZero();
   if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
-    // Objective share: tf · w_i · g(state_i); ∂/∂tf also through q̇ = q'/tf, q̈ = q''/tf².
+    // Objective share: tf · w_i · φ(u, q̇), u = u(q, q̇, q̈).
     const auto& u = st.data.tau;
-    Eigen::Map<Eigen::VectorXd> dg_dq(cq, nq), dg_dqd(cqd, nq), dg_dqdd(cqdd, nq);
-    thread_local Eigen::VectorXd dg_du;  // scratch, sized once per thread
-    if (c_.criterion == Criterion::kEnergy) dg_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
-    else dg_du = 2.0 * u;
-    dg_dq.noalias() = st.data.dtau_dq.transpose() * dg_du;
-    dg_dqd.noalias() = st.data.dtau_dqd.transpose() * dg_du;
-    if (c_.criterion == Criterion::kEnergy) dg_dqd += u;
-    dg_dqdd.noalias() = st.data.dtau_dqdd.transpose() * dg_du;
-    scatter(all_joints_, sigma * tf_now * wq, true);
-    if (c_.tf_free) out[n_ - 1] += sigma * wq * integrand(st, c_.criterion);
+    thread_local Eigen::VectorXd dphi_du;  // scratch, sized once per thread
+    if (c_.criterion == Criterion::kEnergy) dphi_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
+    else dphi_du = 2.0 * u;
+    const double scale = sigma * tf_now * wq;
+    g.segment(0, nq).noalias() += scale * (st.data.dtau_dq.transpose() * dphi_du);
+    g.segment(nq, nq).noalias() += scale * (st.data.dtau_dqd.transpose() * dphi_du);
+    if (c_.criterion == Criterion::kEnergy) g.segment(nq, nq) += scale * u;
+    g.segment(2 * nq, nq).noalias() += scale * (st.data.dtau_dqdd.transpose() * dphi_du);
   }
   if (!lambda) return;  // the objective alone
   for (int r : rows_at_instant_[i]) {
     if (lambda[r] == 0.0) continue;
-    row_gradient(rows_[r], st, cq, cqd, cqdd);
-    const double sign = rows_[r].instant2 == i ? -1.0 : 1.0;  // a two-instant row: value(instant) − value(instant2)
-    scatter(rows_[r].joints, sign * lambda[r], rows_[r].tf_dependent);
+    const Row& row = rows_[r];
+    row_gradient(row, st, cq, cqd, cqdd);
+    const double scale = (row.instant2 == i ? -1.0 : 1.0) * lambda[r];  // two-instant rows: value(instant) − value(instant2)
+    const int n = static_cast<int>(row.joints.size());
+    for (int k = 0; k < n; ++k) {
+      const int j = row.joints[k];
+      out[j] += scale * cq[k], out[nq + j] += scale * cqd[k], out[2 * nq + j] += scale * cqdd[k];
+    }
+  }
+}
+
+void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& st, double tf_now, double sigma,
+                                                    const double* lambda, double* cq, double* cqd, double* cqdd,
+                                                    double* out) const {
+  const int np = spline_.num_params(), nq = model_.nq;
+  thread_local Eigen::VectorXd g;  // ∂ℓ_i/∂(q, q̇, q̈), sized once per thread
+  g.resize(3 * nq);
+  instant_state_gradient(i, st, tf_now, sigma, lambda, cq, cqd, cqdd, g.data());
+  // q = Σ w_l p_l, q̇ = Σ w'_l p_l / tf, q̈ = Σ w''_l p_l / tf² (eq. 10).
+  for (int j = 0; j < nq; ++j)
+    for (int l = 0; l < st.w.count; ++l)
+      out[j * np + st.w.index[l]] +=
+          g[j] * st.w.w[l] + g[nq + j] * st.w.dw[l] / tf_now + g[2 * nq + j] * st.w.ddw[l] / (tf_now * tf_now);
+  if (c_.tf_free) {
+    // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf, and the objective's factor tf.
+    out[n_ - 1] -= (g.segment(nq, nq).dot(st.qd) + 2.0 * g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
+    if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) out[n_ - 1] += sigma * wq * integrand(st, c_.criterion);
   }
 }
 
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = std::max(1, c_.threads);
-  if (rows_at_instant_.empty()) {
-    rows_at_instant_.assign(count, {});
-    for (size_t r = 0; r < rows_.size(); ++r) {
-      rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
-      if (rows_[r].instant2 >= 0) rows_at_instant_[rows_[r].instant2].push_back(static_cast<int>(r));
-    }
-    instants_of_param_.assign(np, {});
-    for (int i = 0; i < count; ++i)
-      for (int l = 0; l < instants_[i].w.count; ++l) instants_of_param_[instants_[i].w.index[l]].push_back(i);
+  if (static_cast<int>(hess_parts_.size()) != threads) {
     grad_share_.resize(n_, count);
     hess_states_.assign(threads, InstantState(model_));
-    hess_cols_.assign(threads, Eigen::VectorXd(n_));
+    hess_parts_.assign(threads, Eigen::MatrixXd(n_, n_));
   }
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   const double tf0 = tf(x);
-  const Eigen::MatrixXd P0 = params(x);
-  // Each instant's share of ∇L at x.
-  grad_share_.setZero();
+  // h = √ε·max(1, |v|): forward-difference error O(h·|∇³L|).
+  constexpr double kRelStep = 1.4901161193847656e-08;
+  for (Eigen::MatrixXd& part : hess_parts_) part.setZero();
+
+  // Spline parameters (eq. 10): instant i's state is linear in its live parameters, so
+  //   ∂²L/∂p² = Σ_i A_iᵀ (∂²ℓ_i/∂s²) A_i,   s = (q, q̇, q̈) at instant i,
+  // with A_i the 3nq × (live parameters) weights. ∂²ℓ_i/∂s² by forward differences of the analytic
+  // state gradient along q and q̇ (2nq dynamics evaluations per instant instead of one per live
+  // parameter, 4nq); its q̈ columns by symmetry, except the q̈–q̈ block, which is exact in closed
+  // form: u and the base wrench are linear in q̈ (u = M q̈ + b), and every row and the criterion
+  // depend on q̈ only through them.
 #pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
   for (int i = 0; i < count; ++i) {
-    std::vector<double> c1(nq), c2(nq), c3(nq);
-    add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, c1.data(), c2.data(), c3.data(),
-                                    grad_share_.col(i).data());
-  }
-  // Column v: forward difference of the shares of the instants where variable v is live
-  // (spline locality: q(t_i) depends on 4 of the npj coefficients; tf on every instant).
-  // h = √ε·max(1, |x_v|): error O(h·|∇³L|).
-  constexpr double kRelStep = 1.4901161193847656e-08;
-  Eigen::MatrixXd& H = hess_full_;
-  H.resize(n_, n_);
-  std::vector<int>& all_instants = all_instants_;
-  if (static_cast<int>(all_instants.size()) != count) {
-    all_instants.resize(count);
-    for (int i = 0; i < count; ++i) all_instants[i] = i;
-  }
-#pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
-  for (int v = 0; v < n_; ++v) {
     const int t = threads > 1 ? omp_get_thread_num() : 0;
     InstantState& st = hess_states_[t];
-    Eigen::VectorXd& col = hess_cols_[t];
+    Eigen::MatrixXd& H = hess_parts_[t];
     thread_local std::vector<double> c1, c2, c3;
-    thread_local Eigen::MatrixXd P;
+    thread_local Eigen::VectorXd g0, g1;
+    thread_local Eigen::MatrixXd Hs, HsA;
     c1.resize(nq), c2.resize(nq), c3.resize(nq);
-    const double h = kRelStep * std::max(1.0, std::abs(x[v]));
-    P = P0;
-    double tf1 = tf0;
-    const bool is_tf = c_.tf_free && v == n_ - 1;
-    if (is_tf) tf1 += h;
-    else P(v % np, v / np) += h;
-    const std::vector<int>& live = is_tf ? all_instants : instants_of_param_[v % np];
-    col.setZero();
-    for (int i : live) {
+    g0.resize(3 * nq), g1.resize(3 * nq);
+    Hs.resize(3 * nq, 3 * nq), HsA.resize(3 * nq, nq * 4);
+    const InstantState& base = instants_[i];
+    instant_state_gradient(i, base, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g0.data());
+    st.s = base.s;
+    st.w = base.w;
+    for (int d = 0; d < 2 * nq; ++d) {
+      st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
+      double& v = d < nq ? st.q[d] : st.qd[d - nq];
+      const double h = kRelStep * std::max(1.0, std::abs(v));
+      v += h;
+      compute(st, true);
+      instant_state_gradient(i, st, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g1.data());
+      Hs.col(d) = (g1 - g0) / h;
+    }
+    // q̈ columns: (q, q̇) rows from the symmetric (q̈, (q, q̇)) entries just computed.
+    Hs.block(0, 2 * nq, 2 * nq, nq) = Hs.block(2 * nq, 0, nq, 2 * nq).transpose();
+    // q̈–q̈: Mᵀ (∂²ℓ/∂u²) M + Dᵀ (∂²ℓ/∂W²) D, M = ∂u/∂q̈, D = ∂W/∂q̈.
+    auto qdd_block = Hs.block(2 * nq, 2 * nq, nq, nq);
+    qdd_block.setZero();
+    if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
+      const double scale = 2.0 * sigma * tf0 * wq;  // φ = Σ c u² + u·q̇ (energy) or Σ u²
+      const Eigen::MatrixXd& M = base.data.dtau_dqdd;
+      if (c_.criterion == Criterion::kEnergy)
+        qdd_block.noalias() += scale * (M.transpose() * joule_coefficient_.asDiagonal() * M);
+      else
+        qdd_block.noalias() += scale * (M.transpose() * M);
+    }
+    if (lambda) {
+      for (int r : rows_at_instant_[i]) {
+        if (lambda[r] == 0.0 || rows_[r].kind != Kind::kFrictionCone) continue;  // the only row quadratic in W
+        const double scale = 2.0 * lambda[r] / (weight_ * weight_);                // f = W_f / weight
+        const auto Df = base.data.dwrench_dqdd.bottomRows<3>();
+        const Eigen::Vector3d curvature(1.0, 1.0, -c_.mu * c_.mu);
+        qdd_block.noalias() += scale * (Df.transpose() * curvature.asDiagonal() * Df);
+      }
+    }
+    // Symmetrize the differenced (q, q̇) block, then H_p += Aᵀ Hs A over the live parameters
+    // (column (j, l) of A: w_l at q_j, w'_l/tf at q̇_j, w''_l/tf² at q̈_j).
+    auto top = Hs.topLeftCorner(2 * nq, 2 * nq);
+    top = 0.5 * (top + top.transpose()).eval();
+    const int live = base.w.count;
+    double a[3][4];
+    for (int l = 0; l < live; ++l)
+      a[0][l] = base.w.w[l], a[1][l] = base.w.dw[l] / tf0, a[2][l] = base.w.ddw[l] / (tf0 * tf0);
+    for (int j = 0; j < nq; ++j)
+      for (int l = 0; l < live; ++l)
+        HsA.col(j * live + l) = a[0][l] * Hs.col(j) + a[1][l] * Hs.col(nq + j) + a[2][l] * Hs.col(2 * nq + j);
+    for (int j = 0; j < nq; ++j)
+      for (int l = 0; l < live; ++l) {
+        const int col = j * np + base.w.index[l];
+        for (int k = 0; k < nq; ++k)
+          for (int m = 0; m < live; ++m)
+            H(k * np + base.w.index[m], col) += a[0][m] * HsA(k, j * live + l) + a[1][m] * HsA(nq + k, j * live + l) +
+                                                a[2][m] * HsA(2 * nq + k, j * live + l);
+      }
+  }
+  Eigen::MatrixXd& H = hess_parts_[0];
+  for (int t = 1; t < threads; ++t) H += hess_parts_[t];
+
+  if (c_.tf_free) {
+    // The tf column: forward difference of every instant's share of ∇L (tf enters every instant).
+    grad_share_.setZero();
+    thread_local std::vector<double> c1, c2, c3;
+    c1.resize(nq), c2.resize(nq), c3.resize(nq);
+    InstantState& st = hess_states_[0];
+    const double h = kRelStep * std::max(1.0, std::abs(tf0));
+    const Eigen::MatrixXd P0 = params(x);
+    Eigen::VectorXd col = Eigen::VectorXd::Zero(n_);
+    for (int i = 0; i < count; ++i) {
+      add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, c1.data(), c2.data(), c3.data(),
+                                      grad_share_.col(i).data());
       st.s = instants_[i].s;
       st.w = instants_[i].w;
-      set_state(st, P, tf1);
+      set_state(st, P0, tf0 + h);
       compute(st, true);
-      add_instant_lagrangian_gradient(i, st, tf1, sigma, lambda, c1.data(), c2.data(), c3.data(), col.data());
+      add_instant_lagrangian_gradient(i, st, tf0 + h, sigma, lambda, c1.data(), c2.data(), c3.data(), col.data());
       col -= grad_share_.col(i);
     }
-    H.col(v) = col / h;
+    col /= h;
+    H.row(n_ - 1) = col.transpose();
+    H.col(n_ - 1) = col;
   }
   int e = 0;
   for (int r = 0; r < n_; ++r)

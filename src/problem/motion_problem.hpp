@@ -161,16 +161,19 @@ class MotionProblem {
   bool values_valid_ = false, derivatives_valid_ = false;
   Eigen::MatrixXd P_;
   Eigen::VectorXd cq_, cqd_, cqdd_;
-  // Hessian by differences: per instant, its rows, its share of ∇L at x, and scratch states.
+  // Hessian by differences: per instant its rows, its share of ∇L at x (for the tf column), and
+  // per thread a scratch state and a partial Hessian.
   std::vector<std::vector<int>> rows_at_instant_;
-  std::vector<std::vector<int>> instants_of_param_;  // per spline parameter index l: instants where it is live
   Eigen::MatrixXd grad_share_;                        // n × instants: instant i's share of ∇L at x
   std::vector<InstantState> hess_states_;             // one scratch state per thread
-  std::vector<Eigen::VectorXd> hess_cols_;            // one scratch column per thread
-  Eigen::MatrixXd hess_full_;                         // the n × n difference Hessian before symmetrizing
-  std::vector<int> all_instants_;
-  /// Adds instant st's share of ∇(σ f + Σ λ g) (objective term of instant i and the rows at i) to
-  /// out; `lambda` null: the objective's share only. cq, cqd, cqdd: nq scratch values each.
+  std::vector<Eigen::MatrixXd> hess_parts_;           // one n × n partial sum per thread
+  /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
+  /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
+  /// nq scratch values each.
+  void instant_state_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+                              double* cq, double* cqd, double* cqdd, double* out) const;
+  /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
+  /// weights, and the tf entry).
   void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                        double* cq, double* cqd, double* cqdd, double* out) const;
   double eval_seconds_ = 0.0;
