@@ -205,5 +205,24 @@ TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
   }
 }
 
+// The study runner's 1-vs-2-worker results are bit for bit equal only if the Hessian does not
+// depend on the number of threads.
+TEST(MotionProblem, LagrangianHessianIsBitwiseTheSameWithOneAndTwoThreads) {
+  Case c = load_case(std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml");
+  const Model model = solver::load_case_model(c);
+  std::vector<std::vector<double>> H;
+  for (int threads : {1, 2}) {
+    c.threads = threads;
+    MotionProblem p(c, model);
+    std::mt19937 rng(31);
+    std::vector<double> x = random_point(p, rng), lambda(p.num_constraints());
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (double& l : lambda) l = u(rng);
+    H.emplace_back(p.num_hessian_nonzeros());
+    p.lagrangian_hessian(x.data(), 0.7, lambda.data(), H.back().data());
+  }
+  EXPECT_TRUE(H[0] == H[1]);
+}
+
 }  // namespace
 }  // namespace motopt::problem

@@ -86,6 +86,44 @@ TEST_P(RneaDerivatives, MatchCentralFiniteDifferencesAndSkippedBlocksAreZero) {
   }
 }
 
+// ∂²(yᵀu + zᵀW)/∂q̇² in closed form against central differences of the analytic gradient
+// ∂(yᵀu + zᵀW)/∂q̇ = (∂u/∂q̇)ᵀ y + (∂W/∂q̇)ᵀ z, for random weights y, z.
+TEST_P(RneaDerivatives, VelocityHessianMatchesDifferencesOfTheVelocityGradient) {
+  const Model model = load_model(test::robot_path(GetParam().urdf),
+                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
+  JointFriction fr = JointFriction::from_model(model, 10.0);
+  fr.ud.array() += 0.5;
+  fr.uv.array() += 0.2;
+  Data d(model);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> w(-1.0, 1.0);
+  for (int s = 0; s < 5; ++s) {
+    const auto st = test::random_state(model, rng);
+    Eigen::VectorXd y(model.nq);
+    Vector6 z;
+    for (int k = 0; k < model.nq; ++k) y[k] = w(rng);
+    for (int k = 0; k < 6; ++k) z[k] = w(rng);
+    auto gradient = [&](const Eigen::VectorXd& qd) {
+      dynamics::rnea_derivatives(model, d, fr, st.q, qd, st.qdd);
+      return Eigen::VectorXd(d.dtau_dqd.transpose() * y + d.dwrench_dqd.transpose() * z);
+    };
+    Eigen::MatrixXd ref(model.nq, model.nq);
+    for (int k = 0; k < model.nq; ++k) {
+      Eigen::VectorXd p = st.qd, m = st.qd;
+      p[k] += kStep, m[k] -= kStep;
+      ref.col(k) = (gradient(p) - gradient(m)) / (2 * kStep);
+    }
+    dynamics::rnea(model, d, fr, st.q, st.qd, st.qdd);
+    Eigen::MatrixXd H(model.nq, model.nq);
+    dynamics::velocity_hessian(model, d, fr, st.qd, y, z, H);
+    const double scale = std::max(1.0, ref.cwiseAbs().maxCoeff());
+    for (int i = 0; i < model.nq; ++i)
+      for (int j = 0; j < model.nq; ++j)
+        ASSERT_NEAR(H(i, j), ref(i, j), kFdRelTol * scale)
+            << "(" << model.joint_names[i] << ", " << model.joint_names[j] << ") state " << s;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, RneaDerivatives,
                          ::testing::Values(Case{"../tests/data/chain3.urdf", ""}, Case{"../tests/data/chain3.urdf", "l3"},
                                            Case{"tree.urdf", ""}, Case{"hrp2.urdf", "RLEG_LINK5"},

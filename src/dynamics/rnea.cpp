@@ -173,6 +173,44 @@ void rnea_derivatives(const Model& model, Data& d, const JointFriction& fr, cons
   }
 }
 
+void velocity_hessian(const Model& model, const Data& d, const JointFriction& fr,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
+                      const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out) {
+  out.setZero();
+  thread_local std::vector<Vector6> Y, h, u;  // per body: Y_i; per joint of the current chain: I_i S_k, S_k × Y_i
+  Y.resize(model.nq), h.resize(model.nq), u.resize(model.nq);
+  for (int i = 0; i < model.nq; ++i) {
+    const int p = model.parent[i];
+    Y[i] = (p < 0 ? z : Y[p]) + y[i] * d.S[i];
+    const Inertia& Ib = model.inertia[i];
+    const Pose& X = d.X_W_body[i];
+    const Vector3 c = X.act(Ib.com);
+    const Matrix3 I_com = X.R * Ib.I_com * X.R.transpose();
+    const Vector6 g = inertia_times(Ib.mass, c, I_com, Y[i]);
+    const std::vector<int>& chain = model.support[i];  // root side first: chain[a] ≺ chain[b] for a < b
+    for (int k : chain) {
+      h[k] = inertia_times(Ib.mass, c, I_com, d.S[k]);
+      u[k] = cross_motion(d.S[k], Y[i]);
+    }
+    const int n = static_cast<int>(chain.size());
+    for (int a = 0; a < n; ++a) {
+      const int m = chain[a];
+      out(m, m) -= 2.0 * h[m].dot(u[m]);  // Y·(S ×* I S) = −(I S)·(S × Y)
+      for (int b = a + 1; b < n; ++b) {
+        const int k = chain[b];
+        const double e = g.dot(cross_motion(d.S[m], d.S[k])) - h[k].dot(u[m]) - h[m].dot(u[k]);
+        out(m, k) += e;
+        out(k, m) += e;
+      }
+    }
+  }
+  // eq. (12): d²/dq̇² of (2 ud/π) atan(cr q̇) (the viscous term is linear).
+  for (int k = 0; k < model.nq; ++k) {
+    const double x = fr.cr * qd[k];
+    out(k, k) -= y[k] * (4.0 * fr.ud[k] / std::numbers::pi) * fr.cr * fr.cr * x / ((1.0 + x * x) * (1.0 + x * x));
+  }
+}
+
 Pose link_pose(const Model& model, const Data& d, int link) {
   const LinkFrame& lf = model.links[link];
   if (lf.body < 0) return lf.X_body_link;

@@ -29,6 +29,18 @@ void rnea_derivatives(const Model& model, Data& data, const JointFriction& frict
                       const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                       const Eigen::Ref<const Eigen::VectorXd>& qdd);
 
+/// ∂²(yᵀu + zᵀW)/∂q̇² (nq × nq) at the state of the last rnea or rnea_derivatives call, for fixed
+/// weights y (per joint) and z (on the base wrench W): the curvature of the velocity-product terms
+/// and of the friction of eq. (12). With Y_i = z + Σ_{j ≼ i} y_j S_j and I_i body i's inertia in W,
+/// yᵀu + zᵀW = Σ_i Y_i · f_i + Σ_j y_j u_f,j(q̇_j), f_i = I_i a_i + v_i ×* I_i v_i, where
+/// v_i = Σ_{k ≼ i} S_k q̇_k and a_i holds Σ_{m ≺ k ≼ i} (S_m × S_k) q̇_m q̇_k; hence, summed over the
+/// bodies i with m, k ≼ i:
+///   ∂²/∂q̇_m∂q̇_k = Σ_i [ (I_i Y_i)·(S_m × S_k) (m ≺ k) + Y_i·(S_m ×* I_i S_k) + Y_i·(S_k ×* I_i S_m) ]
+/// plus y_j u_f,j'' on the diagonal. Writes every entry of `out`.
+void velocity_hessian(const Model& model, const Data& data, const JointFriction& friction,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
+                      const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out);
+
 /// Pose of a URDF link frame in W, after forward_kinematics.
 Pose link_pose(const Model& model, const Data& data, int link);
 

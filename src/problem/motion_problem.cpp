@@ -606,77 +606,121 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& s
   }
 }
 
+void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, double tf_now, double sigma,
+                                             const double* lambda, DynamicsWeights& out) const {
+  const int nq = model_.nq;
+  out.y.setZero(nq), out.d2u.setZero(nq);
+  out.z.setZero(), out.d2W.setZero();
+  out.u_qd = 0.0;
+  const auto& u = st.data.tau;
+  if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
+    const double scale = sigma * tf_now * wq;
+    if (c_.criterion == Criterion::kEnergy) {  // eq. (20): Σ c u² + u·q̇
+      out.y = scale * (2.0 * joule_coefficient_.cwiseProduct(u) + st.qd);
+      out.d2u = 2.0 * scale * joule_coefficient_;
+      out.u_qd = scale;
+    } else {
+      out.y = 2.0 * scale * u;
+      out.d2u.setConstant(2.0 * scale);
+    }
+  }
+  if (!lambda) return;
+  for (int r : rows_at_instant_[i]) {
+    if (lambda[r] == 0.0) continue;
+    const Row& row = rows_[r];
+    const double l = (row.instant2 == i ? -1.0 : 1.0) * lambda[r];
+    switch (row.kind) {
+      case Kind::kActuator: out.y[row.index] += l / model_.actuators[row.index].stall_torque; break;
+      case Kind::kFrictionCone: {  // (f_x² + f_y² − μ² f_z²) with f = W_f / weight
+        const Vector3 f = st.data.base_wrench.tail<3>() / weight_;
+        const Vector3 curvature(1.0, 1.0, -c_.mu * c_.mu);
+        out.z.tail<3>() += l * (2.0 / weight_) * curvature.cwiseProduct(f);
+        out.d2W.tail<3>() += l * (2.0 / (weight_ * weight_)) * curvature;
+        break;
+      }
+      case Kind::kTakeOff:
+      case Kind::kCopXMax:
+      case Kind::kCopXMin:
+      case Kind::kCopYMax:
+      case Kind::kCopYMin: out.z += l * contact_coefficients(row.kind); break;
+      default: break;  // functions of q, or linear in q̇ alone
+    }
+  }
+}
+
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = std::max(1, c_.threads);
-  if (static_cast<int>(hess_parts_.size()) != threads) {
+  if (static_cast<int>(hess_states_.size()) != threads) {
     grad_share_.resize(n_, count);
     hess_states_.assign(threads, InstantState(model_));
-    hess_parts_.assign(threads, Eigen::MatrixXd(n_, n_));
   }
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   const double tf0 = tf(x);
   // h = √ε·max(1, |v|): forward-difference error O(h·|∇³L|).
   constexpr double kRelStep = 1.4901161193847656e-08;
-  for (Eigen::MatrixXd& part : hess_parts_) part.setZero();
 
   // Spline parameters (eq. 10): instant i's state is linear in its live parameters, so
   //   ∂²L/∂p² = Σ_i A_iᵀ (∂²ℓ_i/∂s²) A_i,   s = (q, q̇, q̈) at instant i,
-  // with A_i the 3nq × (live parameters) weights. ∂²ℓ_i/∂s² by forward differences of the analytic
-  // state gradient along q and q̇ (2nq dynamics evaluations per instant instead of one per live
-  // parameter, 4nq); its q̈ columns by symmetry, except the q̈–q̈ block, which is exact in closed
-  // form: u and the base wrench are linear in q̈ (u = M q̈ + b), and every row and the criterion
-  // depend on q̈ only through them.
-#pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
+  // with A_i the 3nq × (live parameters) weights. The q columns of ∂²ℓ_i/∂s² by forward differences
+  // of the analytic state gradient along q (nq dynamics evaluations per instant instead of one per
+  // live parameter, 4nq); the (q̇, q̈) rows of the q columns give the q̇ and q̈ columns' q rows by
+  // symmetry; the (q̇, q̈)–(q̇, q̈) block in closed form. Every row and the criterion depend on
+  // (q̇, q̈) only through u, the base wrench W and q̇ itself, at most quadratically with diagonal
+  // curvature (instant_dynamics_weights), u and W are linear in q̈ and quadratic in q̇
+  // (velocity_hessian), so with J = ∂(u, W)/∂(q̇, q̈) and y = ∂ℓ/∂u, z = ∂ℓ/∂W:
+  //   ∂²ℓ/∂(q̇, q̈)² = Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J + (∂²ℓ/∂u∂q̇ terms) + [∂²(yᵀu + zᵀW)/∂q̇², 0; 0, 0].
+  // Threads share the difference columns of one instant at a time, so every value and every sum
+  // is the same whatever the number of threads (the study runner relies on this).
+  Eigen::MatrixXd& H = hess_;
+  H.setZero(n_, n_);
+  Eigen::MatrixXd& Hs = hess_state_;
+  Hs.resize(3 * nq, 3 * nq);
+  Eigen::VectorXd& g0 = hess_g0_;  // read by every thread below: not thread_local
+  thread_local std::vector<double> c1, c2, c3;
+  thread_local Eigen::MatrixXd HsA, J, Hv;
+  thread_local DynamicsWeights dw;
+  c1.resize(nq), c2.resize(nq), c3.resize(nq);
+  g0.resize(3 * nq);
+  HsA.resize(3 * nq, nq * 4), J.resize(nq + 6, 2 * nq), Hv.resize(nq, nq);
   for (int i = 0; i < count; ++i) {
-    const int t = threads > 1 ? omp_get_thread_num() : 0;
-    InstantState& st = hess_states_[t];
-    Eigen::MatrixXd& H = hess_parts_[t];
-    thread_local std::vector<double> c1, c2, c3;
-    thread_local Eigen::VectorXd g0, g1;
-    thread_local Eigen::MatrixXd Hs, HsA;
-    c1.resize(nq), c2.resize(nq), c3.resize(nq);
-    g0.resize(3 * nq), g1.resize(3 * nq);
-    Hs.resize(3 * nq, 3 * nq), HsA.resize(3 * nq, nq * 4);
     const InstantState& base = instants_[i];
     instant_state_gradient(i, base, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g0.data());
-    st.s = base.s;
-    st.w = base.w;
-    for (int d = 0; d < 2 * nq; ++d) {
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int d = 0; d < nq; ++d) {
+      InstantState& st = hess_states_[threads > 1 ? omp_get_thread_num() : 0];
+      thread_local std::vector<double> e1, e2, e3;
+      thread_local Eigen::VectorXd g1;
+      e1.resize(nq), e2.resize(nq), e3.resize(nq), g1.resize(3 * nq);
+      st.s = base.s;
+      st.w = base.w;
       st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
-      double& v = d < nq ? st.q[d] : st.qd[d - nq];
-      const double h = kRelStep * std::max(1.0, std::abs(v));
-      v += h;
+      const double h = kRelStep * std::max(1.0, std::abs(st.q[d]));
+      st.q[d] += h;
       compute(st, true);
-      instant_state_gradient(i, st, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g1.data());
+      instant_state_gradient(i, st, tf0, sigma, lambda, e1.data(), e2.data(), e3.data(), g1.data());
       Hs.col(d) = (g1 - g0) / h;
     }
-    // q̈ columns: (q, q̇) rows from the symmetric (q̈, (q, q̇)) entries just computed.
-    Hs.block(0, 2 * nq, 2 * nq, nq) = Hs.block(2 * nq, 0, nq, 2 * nq).transpose();
-    // q̈–q̈: Mᵀ (∂²ℓ/∂u²) M + Dᵀ (∂²ℓ/∂W²) D, M = ∂u/∂q̈, D = ∂W/∂q̈.
-    auto qdd_block = Hs.block(2 * nq, 2 * nq, nq, nq);
-    qdd_block.setZero();
-    if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
-      const double scale = 2.0 * sigma * tf0 * wq;  // φ = Σ c u² + u·q̇ (energy) or Σ u²
-      const Eigen::MatrixXd& M = base.data.dtau_dqdd;
-      if (c_.criterion == Criterion::kEnergy)
-        qdd_block.noalias() += scale * (M.transpose() * joule_coefficient_.asDiagonal() * M);
-      else
-        qdd_block.noalias() += scale * (M.transpose() * M);
+    Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
+    // The (q̇, q̈) block.
+    instant_dynamics_weights(i, base, tf0, sigma, lambda, dw);
+    const auto& dd = base.data;
+    J.topLeftCorner(nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
+    J.bottomLeftCorner(6, nq) = dd.dwrench_dqd, J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;
+    auto V = Hs.bottomRightCorner(2 * nq, 2 * nq);
+    V.noalias() = J.topRows(nq).transpose() * dw.d2u.asDiagonal() * J.topRows(nq);
+    V.noalias() += J.bottomRows(6).transpose() * dw.d2W.asDiagonal() * J.bottomRows(6);
+    if (dw.u_qd != 0.0) {  // ∂²ℓ/∂u_j∂q̇_j = u_qd (the mechanical power u·q̇ of eq. 20)
+      V.topLeftCorner(nq, nq) += dw.u_qd * (dd.dtau_dqd + dd.dtau_dqd.transpose());
+      V.bottomLeftCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;  // symmetric
+      V.topRightCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;
     }
-    if (lambda) {
-      for (int r : rows_at_instant_[i]) {
-        if (lambda[r] == 0.0 || rows_[r].kind != Kind::kFrictionCone) continue;  // the only row quadratic in W
-        const double scale = 2.0 * lambda[r] / (weight_ * weight_);                // f = W_f / weight
-        const auto Df = base.data.dwrench_dqdd.bottomRows<3>();
-        const Eigen::Vector3d curvature(1.0, 1.0, -c_.mu * c_.mu);
-        qdd_block.noalias() += scale * (Df.transpose() * curvature.asDiagonal() * Df);
-      }
-    }
-    // Symmetrize the differenced (q, q̇) block, then H_p += Aᵀ Hs A over the live parameters
+    dynamics::velocity_hessian(model_, dd, friction_, base.qd, dw.y, dw.z, Hv);
+    V.topLeftCorner(nq, nq) += Hv;
+    // Symmetrize the differenced q–q block, then H_p += Aᵀ Hs A over the live parameters
     // (column (j, l) of A: w_l at q_j, w'_l/tf at q̇_j, w''_l/tf² at q̈_j).
-    auto top = Hs.topLeftCorner(2 * nq, 2 * nq);
+    auto top = Hs.topLeftCorner(nq, nq);
     top = 0.5 * (top + top.transpose()).eval();
     const int live = base.w.count;
     double a[3][4];
@@ -694,14 +738,10 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
                                                 a[2][m] * HsA(2 * nq + k, j * live + l);
       }
   }
-  Eigen::MatrixXd& H = hess_parts_[0];
-  for (int t = 1; t < threads; ++t) H += hess_parts_[t];
 
   if (c_.tf_free) {
     // The tf column: forward difference of every instant's share of ∇L (tf enters every instant).
     grad_share_.setZero();
-    thread_local std::vector<double> c1, c2, c3;
-    c1.resize(nq), c2.resize(nq), c3.resize(nq);
     InstantState& st = hess_states_[0];
     const double h = kRelStep * std::max(1.0, std::abs(tf0));
     const Eigen::MatrixXd P0 = params(x);

@@ -162,16 +162,28 @@ class MotionProblem {
   Eigen::MatrixXd P_;
   Eigen::VectorXd cq_, cqd_, cqdd_;
   // Hessian by differences: per instant its rows, its share of ∇L at x (for the tf column), and
-  // per thread a scratch state and a partial Hessian.
+  // per thread a scratch state.
   std::vector<std::vector<int>> rows_at_instant_;
   Eigen::MatrixXd grad_share_;                        // n × instants: instant i's share of ∇L at x
   std::vector<InstantState> hess_states_;             // one scratch state per thread
-  std::vector<Eigen::MatrixXd> hess_parts_;           // one n × n partial sum per thread
+  Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
+  Eigen::MatrixXd hess_state_;                        // ∂²ℓ_i/∂(q, q̇, q̈)² of the current instant
+  Eigen::VectorXd hess_g0_;                           // ∂ℓ_i/∂(q, q̇, q̈) at x
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
   /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
   /// nq scratch values each.
   void instant_state_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                               double* cq, double* cqd, double* cqdd, double* out) const;
+  /// ℓ_i's dependence on the joint torques u and the base wrench W: y = ∂ℓ/∂u, z = ∂ℓ/∂W, the
+  /// (diagonal) curvatures ∂²ℓ/∂u², ∂²ℓ/∂W², and ∂²ℓ/∂u_j∂q̇_j. Must cover every row kind that
+  /// depends on u or W (the Hessian test checks each family).
+  struct DynamicsWeights {
+    Eigen::VectorXd y, d2u;
+    Vector6 z, d2W;
+    double u_qd = 0.0;
+  };
+  void instant_dynamics_weights(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+                                DynamicsWeights& out) const;
   /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
   /// weights, and the tf entry).
   void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
