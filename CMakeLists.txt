@@ -39,7 +39,10 @@ target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BIN
 target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus
                       OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT nlohmann_json::nlohmann_json xxhash)
 target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
-target_compile_definitions(motopt_lib PUBLIC MOTOPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# EIGEN_DONT_PARALLELIZE: with OpenMP on, Eigen would run its matrix products on all cores by
+# itself; motopt chooses its threads (solver.threads, the runner's jobs), and Eigen's own threads
+# made two concurrent one-thread solves 10× slower (busy-waiting OpenMP teams on 2 cores).
+target_compile_definitions(motopt_lib PUBLIC MOTOPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EIGEN_DONT_PARALLELIZE)
 
 file(GLOB MOTOPT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(motopt ${MOTOPT_CLI_SOURCES})

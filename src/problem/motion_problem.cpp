@@ -671,35 +671,31 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   // curvature (instant_dynamics_weights), u and W are linear in q̈ and quadratic in q̇
   // (velocity_hessian), so with J = ∂(u, W)/∂(q̇, q̈) and y = ∂ℓ/∂u, z = ∂ℓ/∂W:
   //   ∂²ℓ/∂(q̇, q̈)² = Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J + (∂²ℓ/∂u∂q̇ terms) + [∂²(yᵀu + zᵀW)/∂q̇², 0; 0, 0].
-  // Threads share the difference columns of one instant at a time, so every value and every sum
-  // is the same whatever the number of threads (the study runner relies on this).
-  Eigen::MatrixXd& H = hess_;
-  H.setZero(n_, n_);
-  Eigen::MatrixXd& Hs = hess_state_;
-  Hs.resize(3 * nq, 3 * nq);
-  Eigen::VectorXd& g0 = hess_g0_;  // read by every thread below: not thread_local
-  thread_local std::vector<double> c1, c2, c3;
-  thread_local Eigen::MatrixXd HsA, J, Hv;
-  thread_local DynamicsWeights dw;
-  c1.resize(nq), c2.resize(nq), c3.resize(nq);
-  g0.resize(3 * nq);
-  HsA.resize(3 * nq, nq * 4), J.resize(nq + 6, 2 * nq), Hv.resize(nq, nq);
+  // Each instant's ∂²ℓ_i/∂s² is computed by one thread into its own matrix, and the sum over the
+  // instants is taken in instant order afterwards: the Hessian is bitwise the same whatever the
+  // number of threads (the study runner relies on this).
+  hess_state_.resize(count);
+#pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
   for (int i = 0; i < count; ++i) {
+    InstantState& st = hess_states_[threads > 1 ? omp_get_thread_num() : 0];
+    thread_local std::vector<double> c1, c2, c3;
+    thread_local Eigen::VectorXd g0, g1;
+    thread_local Eigen::MatrixXd J, Hv;
+    thread_local DynamicsWeights dw;
+    c1.resize(nq), c2.resize(nq), c3.resize(nq), g0.resize(3 * nq), g1.resize(3 * nq);
+    J.resize(nq + 6, 2 * nq), Hv.resize(nq, nq);
+    Eigen::MatrixXd& Hs = hess_state_[i];
+    Hs.resize(3 * nq, 3 * nq);
     const InstantState& base = instants_[i];
     instant_state_gradient(i, base, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g0.data());
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    st.s = base.s;
+    st.w = base.w;
     for (int d = 0; d < nq; ++d) {
-      InstantState& st = hess_states_[threads > 1 ? omp_get_thread_num() : 0];
-      thread_local std::vector<double> e1, e2, e3;
-      thread_local Eigen::VectorXd g1;
-      e1.resize(nq), e2.resize(nq), e3.resize(nq), g1.resize(3 * nq);
-      st.s = base.s;
-      st.w = base.w;
       st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
       const double h = kRelStep * std::max(1.0, std::abs(st.q[d]));
       st.q[d] += h;
       compute(st, true);
-      instant_state_gradient(i, st, tf0, sigma, lambda, e1.data(), e2.data(), e3.data(), g1.data());
+      instant_state_gradient(i, st, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g1.data());
       Hs.col(d) = (g1 - g0) / h;
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
@@ -718,10 +714,18 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     }
     dynamics::velocity_hessian(model_, dd, friction_, base.qd, dw.y, dw.z, Hv);
     V.topLeftCorner(nq, nq) += Hv;
-    // Symmetrize the differenced q–q block, then H_p += Aᵀ Hs A over the live parameters
-    // (column (j, l) of A: w_l at q_j, w'_l/tf at q̇_j, w''_l/tf² at q̈_j).
     auto top = Hs.topLeftCorner(nq, nq);
     top = 0.5 * (top + top.transpose()).eval();
+  }
+  Eigen::MatrixXd& H = hess_;
+  H.setZero(n_, n_);
+  thread_local Eigen::MatrixXd HsA;
+  HsA.resize(3 * nq, nq * 4);
+  for (int i = 0; i < count; ++i) {
+    const InstantState& base = instants_[i];
+    const Eigen::MatrixXd& Hs = hess_state_[i];
+    // H_p += Aᵀ Hs A over the live parameters (column (j, l) of A: w_l at q_j, w'_l/tf at q̇_j,
+    // w''_l/tf² at q̈_j).
     const int live = base.w.count;
     double a[3][4];
     for (int l = 0; l < live; ++l)
@@ -742,6 +746,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   if (c_.tf_free) {
     // The tf column: forward difference of every instant's share of ∇L (tf enters every instant).
     grad_share_.setZero();
+    thread_local std::vector<double> c1, c2, c3;
+    c1.resize(nq), c2.resize(nq), c3.resize(nq);
     InstantState& st = hess_states_[0];
     const double h = kRelStep * std::max(1.0, std::abs(tf0));
     const Eigen::MatrixXd P0 = params(x);

@@ -167,8 +167,7 @@ class MotionProblem {
   Eigen::MatrixXd grad_share_;                        // n × instants: instant i's share of ∇L at x
   std::vector<InstantState> hess_states_;             // one scratch state per thread
   Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
-  Eigen::MatrixXd hess_state_;                        // ∂²ℓ_i/∂(q, q̇, q̈)² of the current instant
-  Eigen::VectorXd hess_g0_;                           // ∂ℓ_i/∂(q, q̇, q̈) at x
+  std::vector<Eigen::MatrixXd> hess_state_;           // per instant: ∂²ℓ_i/∂(q, q̇, q̈)², 3nq × 3nq
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
   /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
   /// nq scratch values each.
