@@ -750,14 +750,14 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     c1.resize(nq), c2.resize(nq), c3.resize(nq);
     InstantState& st = hess_states_[0];
     const double h = kRelStep * std::max(1.0, std::abs(tf0));
-    const Eigen::MatrixXd P0 = params(x);
-    Eigen::VectorXd col = Eigen::VectorXd::Zero(n_);
+    Eigen::VectorXd& col = hess_tf_col_;  // P_ holds x's parameters (ensure above)
+    col.setZero(n_);
     for (int i = 0; i < count; ++i) {
       add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, c1.data(), c2.data(), c3.data(),
                                       grad_share_.col(i).data());
       st.s = instants_[i].s;
       st.w = instants_[i].w;
-      set_state(st, P0, tf0 + h);
+      set_state(st, P_, tf0 + h);
       compute(st, true);
       add_instant_lagrangian_gradient(i, st, tf0 + h, sigma, lambda, c1.data(), c2.data(), c3.data(), col.data());
       col -= grad_share_.col(i);

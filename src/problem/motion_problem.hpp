@@ -168,6 +168,7 @@ class MotionProblem {
   std::vector<InstantState> hess_states_;             // one scratch state per thread
   Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
   std::vector<Eigen::MatrixXd> hess_state_;           // per instant: ∂²ℓ_i/∂(q, q̇, q̈)², 3nq × 3nq
+  Eigen::VectorXd hess_tf_col_;                       // the tf column
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
   /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
   /// nq scratch values each.
