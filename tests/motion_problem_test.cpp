@@ -148,6 +148,13 @@ namespace {
 // independently from objective_gradient and jacobian: the whole Lagrangian with 1 and 2 threads,
 // then the criterion alone and each row family alone, so a small family's curvature is not hidden
 // under the criterion's.
+std::vector<double> random_multipliers(const MotionProblem& p, std::mt19937& rng) {
+  std::vector<double> lambda(p.num_constraints());
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (double& l : lambda) l = u(rng);
+  return lambda;
+}
+
 void check_hessian(MotionProblem& p, const std::vector<double>& x, double sigma, const std::vector<double>& lambda,
                    const std::string& what) {
   const int n = p.num_variables(), nnz = p.num_jacobian_nonzeros();
@@ -189,9 +196,7 @@ TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
     c.threads = threads;
     MotionProblem p(c, model);
     std::mt19937 rng(21);
-    std::vector<double> x = random_point(p, rng), lambda(p.num_constraints());
-    std::uniform_real_distribution<double> u(-1, 1);
-    for (double& l : lambda) l = u(rng);
+    const std::vector<double> x = random_point(p, rng), lambda = random_multipliers(p, rng);
     check_hessian(p, x, 0.7, lambda, "Lagrangian, threads " + std::to_string(threads));
     if (threads == 2) continue;
     check_hessian(p, x, 1.0, std::vector<double>(lambda.size(), 0.0), "criterion alone");
@@ -215,9 +220,7 @@ TEST(MotionProblem, LagrangianHessianIsBitwiseTheSameWithOneAndTwoThreads) {
     c.threads = threads;
     MotionProblem p(c, model);
     std::mt19937 rng(31);
-    std::vector<double> x = random_point(p, rng), lambda(p.num_constraints());
-    std::uniform_real_distribution<double> u(-1, 1);
-    for (double& l : lambda) l = u(rng);
+    const std::vector<double> x = random_point(p, rng), lambda = random_multipliers(p, rng);
     H.emplace_back(p.num_hessian_nonzeros());
     p.lagrangian_hessian(x.data(), 0.7, lambda.data(), H.back().data());
   }
