@@ -94,9 +94,10 @@ void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::Vec
       const Inertia Iw{Ib.mass, c, I_com};
       const Matrix6 I6 = Iw.matrix();
       d.Ic[k] = I6;
-      // B_k x = v ×* (I x) − I (v × x) + x ×* (I v)
-      d.Bc[k].noalias() = crf_matrix(d.v[k]) * I6;
-      d.Bc[k].noalias() -= I6 * (-crm_right_matrix(d.v[k]));
+      // B_k x = v ×* (I x) − I (v × x) + x ×* (I v). With X = (v×*) I and (v×*) = −(v×)ᵀ, I = Iᵀ:
+      // −I (v×) = Xᵀ, so one 6×6 product serves both terms.
+      const Matrix6 X = crf_matrix(d.v[k]) * I6;
+      d.Bc[k] = X + X.transpose();
       d.Bc[k] += crf_right_matrix(h);
     }
   }
