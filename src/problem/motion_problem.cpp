@@ -680,10 +680,10 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     InstantState& st = hess_states_[threads > 1 ? omp_get_thread_num() : 0];
     thread_local std::vector<double> c1, c2, c3;
     thread_local Eigen::VectorXd g0, g1;
-    thread_local Eigen::MatrixXd J, Hv;
+    thread_local Eigen::MatrixXd J, JtD, Hv;  // scratch, sized once per thread
     thread_local DynamicsWeights dw;
     c1.resize(nq), c2.resize(nq), c3.resize(nq), g0.resize(3 * nq), g1.resize(3 * nq);
-    J.resize(nq + 6, 2 * nq), Hv.resize(nq, nq);
+    J.resize(nq + 6, 2 * nq), JtD.resize(2 * nq, nq + 6), Hv.resize(nq, nq);
     Eigen::MatrixXd& Hs = hess_state_[i];
     Hs.resize(3 * nq, 3 * nq);
     const InstantState& base = instants_[i];
@@ -705,8 +705,10 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     J.topLeftCorner(nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
     J.bottomLeftCorner(6, nq) = dd.dwrench_dqd, J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;
     auto V = Hs.bottomRightCorner(2 * nq, 2 * nq);
-    V.noalias() = J.topRows(nq).transpose() * dw.d2u.asDiagonal() * J.topRows(nq);
-    V.noalias() += J.bottomRows(6).transpose() * dw.d2W.asDiagonal() * J.bottomRows(6);
+    JtD.leftCols(nq).noalias() = J.topRows(nq).transpose() * dw.d2u.asDiagonal();
+    JtD.rightCols(6).noalias() = J.bottomRows(6).transpose() * dw.d2W.asDiagonal();
+    V.noalias() = JtD.leftCols(nq) * J.topRows(nq);
+    V.noalias() += JtD.rightCols(6) * J.bottomRows(6);
     if (dw.u_qd != 0.0) {  // ∂²ℓ/∂u_j∂q̇_j = u_qd (the mechanical power u·q̇ of eq. 20)
       V.topLeftCorner(nq, nq) += dw.u_qd * (dd.dtau_dqd + dd.dtau_dqd.transpose());
       V.bottomLeftCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;  // symmetric
@@ -714,8 +716,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     }
     dynamics::velocity_hessian(model_, dd, friction_, base.qd, dw.y, dw.z, Hv);
     V.topLeftCorner(nq, nq) += Hv;
-    auto top = Hs.topLeftCorner(nq, nq);
-    top = 0.5 * (top + top.transpose()).eval();
+    for (int r = 0; r < nq; ++r)  // symmetrize the differenced q–q block
+      for (int c = 0; c < r; ++c) Hs(r, c) = Hs(c, r) = 0.5 * (Hs(r, c) + Hs(c, r));
   }
   Eigen::MatrixXd& H = hess_;
   H.setZero(n_, n_);
