@@ -48,14 +48,16 @@ const toml::table* optional_table(const std::string& file, const toml::table& t,
   return &tu::get_table(file, t, prefix, key);
 }
 
-const toml::array* optional_array_of_tables(const std::string& file, const toml::table& t, const std::string& prefix,
-                                            const std::string& key) {
+/// Calls f(element, "PREFIX.KEY[i].") for each table of the optional array of tables t[key].
+template <class F>
+void for_each_table(const std::string& file, const toml::table& t, const std::string& prefix, const std::string& key,
+                    F&& f) {
   const toml::node* n = t.get(key);
-  if (!n) return nullptr;
+  if (!n) return;
   const toml::array* a = n->as_array();
   if (!a || !a->is_array_of_tables())
     throw InputError(tu::where(file, n, prefix + key) + ": expected an array of tables ([[" + prefix + key + "]])");
-  return a;
+  for (size_t i = 0; i < a->size(); ++i) f(*(*a)[i].as_table(), prefix + key + "[" + std::to_string(i) + "].");
 }
 
 toml::array vec3_array(const Vector3& v) { return toml::array{v.x(), v.y(), v.z()}; }
@@ -228,61 +230,46 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
       require(axes_ok, file, e, pe, "axes", "expected a subset of \"xyz\" such as \"z\" or \"xy\"");
     };
     for (const std::string family : {"position", "com"}) {
-      const toml::array* arr = optional_array_of_tables(file, *t, p, family);
-      for (size_t i = 0; arr && i < arr->size(); ++i) {
-        const toml::table& e = *(*arr)[i].as_table();
-        const std::string pe = p + family + "[" + std::to_string(i) + "].";
-        const bool com = family == "com";
+      const bool com = family == "com";
+      for_each_table(file, *t, p, family, [&](const toml::table& e, const std::string& pe) {
         if (com) tu::check_keys(file, e, pe, {"at", "position", "axes"});
         else tu::check_keys(file, e, pe, {"link", "at", "position", "axes"});
         PositionSpec ps{com ? "" : tu::get_string(file, e, pe, "link"), read_at(e, pe),
                         get_vec3(file, e, pe, "position"), tu::get_string_or(file, e, pe, "axes", "xyz")};
         require_axes(e, pe, ps.axes);
         (com ? c.com_positions : c.positions).push_back(ps);
-      }
+      });
     }
-    if (const toml::array* arr = optional_array_of_tables(file, *t, p, "com_equal")) {
-      for (size_t i = 0; i < arr->size(); ++i) {
-        const toml::table& e = *(*arr)[i].as_table();
-        const std::string pe = p + "com_equal[" + std::to_string(i) + "].";
-        tu::check_keys(file, e, pe, {"at", "axes"});
-        const std::vector<double> at = tu::get_number_list(file, e, pe, "at");
-        require(at.size() == 2 && at[0] >= 0.0 && at[0] <= 1.0 && at[1] >= 0.0 && at[1] <= 1.0 &&
-                    std::abs(at[0] - at[1]) > 1e-6,
-                file, e, pe, "at", "expected two different fractions of tf in [0, 1], such as [0.0, 1.0]");
-        ComEqualSpec q{at[0], at[1], tu::get_string_or(file, e, pe, "axes", "z")};
-        require_axes(e, pe, q.axes);
-        c.com_equalities.push_back(q);
+    for_each_table(file, *t, p, "com_equal", [&](const toml::table& e, const std::string& pe) {
+      tu::check_keys(file, e, pe, {"at", "axes"});
+      const std::vector<double> at = tu::get_number_list(file, e, pe, "at");
+      require(at.size() == 2 && at[0] >= 0.0 && at[0] <= 1.0 && at[1] >= 0.0 && at[1] <= 1.0 &&
+                  std::abs(at[0] - at[1]) > 1e-6,
+              file, e, pe, "at", "expected two different fractions of tf in [0, 1], such as [0.0, 1.0]");
+      ComEqualSpec q{at[0], at[1], tu::get_string_or(file, e, pe, "axes", "z")};
+      require_axes(e, pe, q.axes);
+      c.com_equalities.push_back(q);
+    });
+    for_each_table(file, *t, p, "half_space", [&](const toml::table& e, const std::string& pe) {
+      tu::check_keys(file, e, pe, {"link", "normal", "point"});
+      HalfSpaceSpec h{tu::get_string(file, e, pe, "link"), get_vec3(file, e, pe, "normal"), get_vec3(file, e, pe, "point")};
+      require(h.normal.norm() > 1e-9, file, e, pe, "normal", "must be non-zero");
+      h.normal.normalize();
+      c.half_spaces.push_back(h);
+    });
+    for_each_table(file, *t, p, "orientation", [&](const toml::table& e, const std::string& pe) {
+      tu::check_keys(file, e, pe, {"link", "at", "rpy_deg"});
+      OrientationSpec o{tu::get_string(file, e, pe, "link"), read_at(e, pe), Matrix3::Identity(), Vector3::Zero()};
+      if (e.contains("rpy_deg")) {
+        o.rpy_deg = get_vec3(file, e, pe, "rpy_deg");
+        const Vector3 rpy = o.rpy_deg * kDeg;
+        // URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll).
+        o.R_target = (Eigen::AngleAxisd(rpy.z(), Vector3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vector3::UnitY()) *
+                      Eigen::AngleAxisd(rpy.x(), Vector3::UnitX()))
+                         .toRotationMatrix();
       }
-    }
-    if (const toml::array* arr = optional_array_of_tables(file, *t, p, "half_space")) {
-      for (size_t i = 0; i < arr->size(); ++i) {
-        const toml::table& e = *(*arr)[i].as_table();
-        const std::string pe = p + "half_space[" + std::to_string(i) + "].";
-        tu::check_keys(file, e, pe, {"link", "normal", "point"});
-        HalfSpaceSpec h{tu::get_string(file, e, pe, "link"), get_vec3(file, e, pe, "normal"), get_vec3(file, e, pe, "point")};
-        require(h.normal.norm() > 1e-9, file, e, pe, "normal", "must be non-zero");
-        h.normal.normalize();
-        c.half_spaces.push_back(h);
-      }
-    }
-    if (const toml::array* arr = optional_array_of_tables(file, *t, p, "orientation")) {
-      for (size_t i = 0; i < arr->size(); ++i) {
-        const toml::table& e = *(*arr)[i].as_table();
-        const std::string pe = p + "orientation[" + std::to_string(i) + "].";
-        tu::check_keys(file, e, pe, {"link", "at", "rpy_deg"});
-        OrientationSpec o{tu::get_string(file, e, pe, "link"), read_at(e, pe), Matrix3::Identity(), Vector3::Zero()};
-        if (e.contains("rpy_deg")) {
-          o.rpy_deg = get_vec3(file, e, pe, "rpy_deg");
-          const Vector3 rpy = o.rpy_deg * kDeg;
-          // URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll).
-          o.R_target = (Eigen::AngleAxisd(rpy.z(), Vector3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vector3::UnitY()) *
-                        Eigen::AngleAxisd(rpy.x(), Vector3::UnitX()))
-                           .toRotationMatrix();
-        }
-        c.orientations.push_back(o);
-      }
-    }
+      c.orientations.push_back(o);
+    });
   }
 
   if (const toml::table* t = optional_table(file, doc, "", "criterion")) {
