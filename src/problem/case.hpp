@@ -82,8 +82,9 @@ struct Case {
   Criterion criterion = Criterion::kEnergy;
 
   // [solver]
-  // "lbfgs": limited-memory BFGS only (the paper's); "exact": the Lagrangian Hessian by differences
-  // of the exact gradients; "lbfgs-then-exact": L-BFGS for at most lbfgs_iterations, then the
+  // "lbfgs": limited-memory BFGS only (the paper's); "exact": the Lagrangian Hessian
+  // (MotionProblem::lagrangian_hessian: differences of the exact gradients along q, the rest in
+  // closed form); "lbfgs-then-exact": L-BFGS for at most lbfgs_iterations, then the
   // exact Hessian warm-started from there to converge.
   std::string hessian = "lbfgs-then-exact";
   int lbfgs_iterations = 100;

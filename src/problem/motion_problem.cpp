@@ -1,7 +1,6 @@
 #include "problem/motion_problem.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -9,6 +8,7 @@
 #include <omp.h>
 
 #include "dynamics/rnea.hpp"
+#include "model/clock.hpp"
 #include "model/errors.hpp"
 
 namespace motopt::problem {
@@ -25,12 +25,12 @@ double finite_or(double v, double inf) { return std::isfinite(v) ? v : inf; }
 
 class Stopwatch {
  public:
-  explicit Stopwatch(double& acc) : acc_(acc), t0_(std::chrono::steady_clock::now()) {}
-  ~Stopwatch() { acc_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  explicit Stopwatch(double& acc) : acc_(acc), t0_(steady_seconds()) {}
+  ~Stopwatch() { acc_ += steady_seconds() - t0_; }
 
  private:
   double& acc_;
-  std::chrono::steady_clock::time_point t0_;
+  double t0_;
 };
 
 }  // namespace
@@ -651,10 +651,7 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = std::max(1, c_.threads);
-  if (static_cast<int>(hess_states_.size()) != threads) {
-    grad_share_.resize(n_, count);
-    hess_states_.assign(threads, InstantState(model_));
-  }
+  if (static_cast<int>(hess_states_.size()) != threads) hess_states_.assign(threads, InstantState(model_));
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   const double tf0 = tf(x);
@@ -747,22 +744,23 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
 
   if (c_.tf_free) {
     // The tf column: forward difference of every instant's share of ∇L (tf enters every instant).
-    grad_share_.setZero();
     thread_local std::vector<double> c1, c2, c3;
     c1.resize(nq), c2.resize(nq), c3.resize(nq);
     InstantState& st = hess_states_[0];
     const double h = kRelStep * std::max(1.0, std::abs(tf0));
     Eigen::VectorXd& col = hess_tf_col_;  // P_ holds x's parameters (ensure above)
+    Eigen::VectorXd& share = hess_tf_share_;
     col.setZero(n_);
     for (int i = 0; i < count; ++i) {
+      share.setZero(n_);
       add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, c1.data(), c2.data(), c3.data(),
-                                      grad_share_.col(i).data());
+                                      share.data());
       st.s = instants_[i].s;
       st.w = instants_[i].w;
       set_state(st, P_, tf0 + h);
       compute(st, true);
       add_instant_lagrangian_gradient(i, st, tf0 + h, sigma, lambda, c1.data(), c2.data(), c3.data(), col.data());
-      col -= grad_share_.col(i);
+      col -= share;
     }
     col /= h;
     H.row(n_ - 1) = col.transpose();

@@ -76,8 +76,9 @@ class MotionProblem {
   void jacobian(const double* x, double* values);
 
   /// Lower triangle (row ≥ col, row-major order: (0,0), (1,0), (1,1), (2,0), …) of the Hessian of
-  /// the Lagrangian σ f + Σ λ_r g_r, by forward differences of the analytic gradients (one
-  /// gradient evaluation per variable), symmetrized. n(n+1)/2 values.
+  /// the Lagrangian σ f + Σ λ_r g_r, symmetrized; n(n+1)/2 values. Per instant in state space:
+  /// forward differences of the analytic state gradient along q, the q̇ and q̈ blocks in closed
+  /// form; the tf column by one forward difference (derivation in the .cpp).
   void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values);
   int num_hessian_nonzeros() const { return n_ * (n_ + 1) / 2; }
 
@@ -161,14 +162,12 @@ class MotionProblem {
   bool values_valid_ = false, derivatives_valid_ = false;
   Eigen::MatrixXd P_;
   Eigen::VectorXd cq_, cqd_, cqdd_;
-  // Hessian by differences: per instant its rows, its share of ∇L at x (for the tf column), and
-  // per thread a scratch state.
-  std::vector<std::vector<int>> rows_at_instant_;
-  Eigen::MatrixXd grad_share_;                        // n × instants: instant i's share of ∇L at x
+  std::vector<std::vector<int>> rows_at_instant_;     // per instant, its rows (a two-instant row at both)
+  // Hessian scratch.
   std::vector<InstantState> hess_states_;             // one scratch state per thread
   Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
   std::vector<Eigen::MatrixXd> hess_state_;           // per instant: ∂²ℓ_i/∂(q, q̇, q̈)², 3nq × 3nq
-  Eigen::VectorXd hess_tf_col_;                       // the tf column
+  Eigen::VectorXd hess_tf_col_, hess_tf_share_;       // the tf column; one instant's share of ∇L at x
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
   /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
   /// nq scratch values each.

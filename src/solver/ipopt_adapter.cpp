@@ -1,18 +1,12 @@
 #include "solver/ipopt_adapter.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include <IpIpoptCalculatedQuantities.hpp>
 
 namespace motopt::solver {
 namespace {
-}  // namespace
-
-double steady_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-namespace {
-double now() { return steady_seconds(); }
 bool all_finite(const double* v, int n) {
   return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
 }
@@ -23,7 +17,7 @@ IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& 
     : problem_(problem), options_(options), result_(result), t0_(t0), exact_hessian_(exact_hessian),
       iteration_offset_(iteration_offset) {}
 
-double IpoptAdapter::seconds_since_start() const { return now() - t0_; }
+double IpoptAdapter::seconds_since_start() const { return steady_seconds() - t0_; }
 
 bool IpoptAdapter::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                                 IndexStyleEnum& index_style) {

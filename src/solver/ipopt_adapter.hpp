@@ -3,17 +3,15 @@
 // problem; the adapter does no I/O and owns no physics.
 #include <IpTNLP.hpp>
 
+#include "model/clock.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 
 namespace motopt::solver {
 
-/// Seconds on the steady clock.
-double steady_seconds();
-
 class IpoptAdapter : public Ipopt::TNLP {
  public:
-  /// `exact_hessian`: provide the (finite-difference) Lagrangian Hessian instead of L-BFGS.
+  /// `exact_hessian`: provide the Lagrangian Hessian (MotionProblem::lagrangian_hessian) instead of L-BFGS.
   /// `t0`: steady-clock seconds at the start of the whole solve (iteration log times).
   IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result, bool exact_hessian,
                int iteration_offset, double t0);

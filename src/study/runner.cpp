@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -22,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/clock.hpp"
 #include "model/errors.hpp"
 #include "solver/result_json.hpp"
 
@@ -34,8 +34,6 @@ constexpr double kTermGraceSeconds = 2.0;
 
 volatile sig_atomic_t g_stop_signal = 0;
 void on_stop_signal(int sig) { g_stop_signal = sig; }
-
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 struct Worker {
   pid_t pid = -1;
@@ -77,7 +75,7 @@ Worker spawn(const RunOptions& o, const std::string& request, int case_index) {
   w.in_fd = in[1], w.out_fd = out[0], w.err_fd = err[0];
   set_nonblocking(w.in_fd), set_nonblocking(w.out_fd), set_nonblocking(w.err_fd);
   w.case_index = case_index;
-  w.started = now();
+  w.started = steady_seconds();
   w.request = request;
   return w;
 }
@@ -123,7 +121,7 @@ std::optional<int> nearest_finished(const Study& s, const StudyCase& c, const st
 RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std::vector<std::string>& finished_hashes,
                      const RunOptions& o, ResultSink& sink) {
   RunSummary summary;
-  const double t0 = now();
+  const double t0 = steady_seconds();
   std::set<std::string> finished(finished_hashes.begin(), finished_hashes.end());
   g_stop_signal = 0;
   struct sigaction sa {}, old_int{}, old_term{}, old_pipe{};
@@ -142,7 +140,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
   const bool tty = isatty(2);
   auto progress = [&](bool force) {
     if (!o.progress) return;
-    const double t = now();
+    const double t = steady_seconds();
     if (!force && t - last_progress < (tty ? 0.5 : 10.0)) return;
     last_progress = t;
     const int completed = summary.done + summary.failed;
@@ -176,7 +174,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
 
   auto finish = [&](Worker& w, int wait_status) {
     const StudyCase& c = study.cases[w.case_index];
-    const double wall = now() - w.started;
+    const double wall = steady_seconds() - w.started;
     const auto pos = w.out.find(kResultMarker);
     std::string reason;
     if (w.timed_out) {
@@ -243,7 +241,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
       }
       drain(w.out_fd, w.out);
       drain(w.err_fd, w.err);
-      if (o.case_timeout > 0 && !w.timed_out && now() - w.started > o.case_timeout) {
+      if (o.case_timeout > 0 && !w.timed_out && steady_seconds() - w.started > o.case_timeout) {
         w.timed_out = true;
         kill(w.pid, SIGKILL);
       }
@@ -264,11 +262,11 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
   if (g_stop_signal) {
     summary.stopped_by_signal = true;
     for (auto& w : running) kill(w.pid, SIGTERM);
-    const double deadline = now() + kTermGraceSeconds;
+    const double deadline = steady_seconds() + kTermGraceSeconds;
     for (auto& w : running) {
       int status = 0;
       while (waitpid(w.pid, &status, WNOHANG) == 0) {
-        if (now() > deadline) { kill(w.pid, SIGKILL); waitpid(w.pid, &status, 0); break; }
+        if (steady_seconds() > deadline) { kill(w.pid, SIGKILL); waitpid(w.pid, &status, 0); break; }
         usleep(20000);
       }
       for (int fd : {w.in_fd, w.out_fd, w.err_fd}) if (fd >= 0) close(fd);
@@ -282,7 +280,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
   sigaction(SIGPIPE, &old_pipe, nullptr);
-  summary.wall = now() - t0;
+  summary.wall = steady_seconds() - t0;
   return summary;
 }
 
