@@ -124,6 +124,72 @@ TEST_P(RneaDerivatives, VelocityHessianMatchesDifferencesOfTheVelocityGradient) 
   }
 }
 
+/// Every output of rnea_derivatives, compared bit for bit.
+void expect_bitwise_equal(const Model& model, const Data& a, const Data& b, const std::string& where) {
+  auto same = [&](const auto& x, const auto& y, const char* what) {
+    ASSERT_TRUE((x.array() == y.array()).all()) << what << " differs " << where;
+  };
+  same(a.tau, b.tau, "tau");
+  same(a.tau_rigid, b.tau_rigid, "tau_rigid");
+  same(a.base_wrench, b.base_wrench, "base_wrench");
+  same(a.dtau_dq, b.dtau_dq, "dtau_dq");
+  same(a.dtau_dqd, b.dtau_dqd, "dtau_dqd");
+  same(a.dtau_dqdd, b.dtau_dqdd, "dtau_dqdd");
+  same(a.dwrench_dq, b.dwrench_dq, "dwrench_dq");
+  same(a.dwrench_dqd, b.dwrench_dqd, "dwrench_dqd");
+  same(a.dwrench_dqdd, b.dwrench_dqdd, "dwrench_dqdd");
+  for (int k = 0; k < model.nq; ++k) {  // what kinematic rows (link Jacobians, CoM) read
+    same(a.X_W_body[k].R, b.X_W_body[k].R, "X_W_body.R");
+    same(a.X_W_body[k].p, b.X_W_body[k].p, "X_W_body.p");
+    same(a.S[k], b.S[k], "S");
+  }
+}
+
+TEST_P(RneaDerivatives, UpdateAfterChangedJointsIsBitwiseAFullEvaluation) {
+  // The Hessian's differences along q walk q_d → q_d + h joint after joint with
+  // rnea_derivatives_update; it must give exactly what a full call gives at every step.
+  const Model model = load_model(test::robot_path(GetParam().urdf),
+                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
+  JointFriction fr = JointFriction::from_model(model, 10.0);
+  fr.ud.array() += 0.5;
+  fr.uv.array() += 0.2;
+  Data full(model), walk(model);
+  walk.keep_body_inertias = true;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> step(-0.3, 0.3);
+  for (int s = 0; s < 3; ++s) {
+    const auto st = test::random_state(model, rng);
+    Eigen::VectorXd q = st.q;
+    dynamics::rnea_derivatives(model, walk, fr, q, st.qd, st.qdd);
+    for (int d = 0; d < model.nq; ++d) {  // the Hessian's pattern: q_{d−1} back, q_d moved
+      if (d > 0) q[d - 1] = st.q[d - 1];
+      q[d] = st.q[d] + step(rng);
+      const int changed[2] = {d - 1, d};
+      dynamics::rnea_derivatives_update(model, walk, fr, q, st.qd, st.qdd,
+                                        std::span<const int>(changed).subspan(d == 0 ? 1 : 0));
+      dynamics::rnea_derivatives(model, full, fr, q, st.qd, st.qdd);
+      expect_bitwise_equal(model, walk, full, "after joint " + model.joint_names[d] + ", state " + std::to_string(s));
+    }
+    // Several joints at once, on separate branches, and the root-side joint last.
+    std::vector<int> changed;
+    for (int k = model.nq - 1; k >= 0; k -= 3) changed.push_back(k);
+    for (int k : changed) q[k] += step(rng);
+    dynamics::rnea_derivatives_update(model, walk, fr, q, st.qd, st.qdd, changed);
+    dynamics::rnea_derivatives(model, full, fr, q, st.qd, st.qdd);
+    expect_bitwise_equal(model, walk, full, "after several joints, state " + std::to_string(s));
+  }
+}
+
+TEST(RneaDerivativesUpdate, RefusesDataWithoutBodyInertias) {
+  const Model model = load_model(test::robot_path("tree.urdf"), std::nullopt);
+  const JointFriction fr = JointFriction::from_model(model, 10.0);
+  Data d(model);
+  const Eigen::VectorXd z = Eigen::VectorXd::Zero(model.nq);
+  dynamics::rnea_derivatives(model, d, fr, z, z, z);
+  const int changed[1] = {0};
+  EXPECT_THROW(dynamics::rnea_derivatives_update(model, d, fr, z, z, z, changed), std::logic_error);
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, RneaDerivatives,
                          ::testing::Values(Case{"../tests/data/chain3.urdf", ""}, Case{"../tests/data/chain3.urdf", "l3"},
                                            Case{"tree.urdf", ""}, Case{"hrp2.urdf", "RLEG_LINK5"},

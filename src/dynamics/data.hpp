@@ -42,6 +42,12 @@ struct Data {
   std::vector<Vector6> d2S_dt2;       // Ψ̈_k = a_parent × S_k + v_parent × Ψ̇_k
   std::vector<Matrix6> Ic;            // composite spatial inertia of subtree k, in W
   std::vector<Matrix6> Bc;            // composite of B = v×* I − I v× + (I v)×̄*, in W
+  // For rnea_derivatives_update: with keep_body_inertias, rnea_derivatives also keeps each body's
+  // own I and B (in W) before compositing; moved/touched are its scratch (bodies below a changed
+  // joint; bodies with such a body in their subtree).
+  bool keep_body_inertias = false;
+  std::vector<Matrix6> I_body, B_body;
+  std::vector<char> moved, touched;
   std::vector<Vector6> G, H, K;       // per-joint columns shared by its ancestors and the base
   Eigen::MatrixXd dtau_dq, dtau_dqd, dtau_dqdd;  // of u (friction included in dtau_dqd)
   Eigen::Matrix<double, 6, Eigen::Dynamic> dwrench_dq, dwrench_dqd, dwrench_dqdd;

@@ -1,7 +1,9 @@
 #include "dynamics/rnea.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <numbers>
+#include <stdexcept>
 
 namespace motopt::dynamics {
 
@@ -23,6 +25,10 @@ Data::Data(const Model& model)
       d2S_dt2(model.nq, Vector6::Zero()),
       Ic(model.nq, Matrix6::Zero()),
       Bc(model.nq, Matrix6::Zero()),
+      I_body(model.nq, Matrix6::Zero()),
+      B_body(model.nq, Matrix6::Zero()),
+      moved(model.nq, 0),
+      touched(model.nq, 0),
       G(model.nq, Vector6::Zero()),
       H(model.nq, Vector6::Zero()),
       K(model.nq, Vector6::Zero()),
@@ -64,54 +70,66 @@ inline void place_body(const Model& model, Data& d, int k, double q_k) {
   d.S[k].tail<3>() = d.X_W_body[k].p.cross(w);  // axis through the joint origin: v_Wo = p × ω
 }
 
-/// Forward pass shared by rnea and rnea_derivatives; also fills the body forces f_k.
-/// With `keep_inertia`, stores each body's 6×6 inertia in W into data.Ic and B_k into data.Bc
-/// (composited afterwards by the caller).
+/// Forward pass of body k (its parent's already done), shared by rnea, rnea_derivatives and
+/// rnea_derivatives_update; fills the body force f_k and starts the composite F_k = f_k. With
+/// `keep_inertia`, also starts Ic_k and Bc_k with body k's own 6×6 inertia in W and B_k, and keeps
+/// copies in data.I_body, data.B_body when data.keep_body_inertias.
+[[gnu::always_inline]] inline void forward_body(const Model& model, Data& d, int k,
+                                                const Eigen::Ref<const Eigen::VectorXd>& q,
+                                                const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                                const Eigen::Ref<const Eigen::VectorXd>& qdd, bool keep_inertia,
+                                                const Vector6& a0) {
+  const int p = model.parent[k];
+  place_body(model, d, k, q[k]);
+  const Pose& X_W_k = d.X_W_body[k];
+
+  const Vector6 v_p = p < 0 ? Vector6::Zero() : d.v[p];
+  const Vector6 a_p = p < 0 ? a0 : d.a[p];
+  d.v[k] = v_p + d.S[k] * qd[k];
+  d.dS_dt[k] = cross_motion(v_p, d.S[k]);  // Ψ̇_k = v_p × S_k = v_k × S_k
+  d.a[k] = a_p + d.S[k] * qdd[k] + d.dS_dt[k] * qd[k];
+
+  const Inertia& Ib = model.inertia[k];
+  const Vector3 c = X_W_k.act(Ib.com);
+  const Matrix3 I_com = X_W_k.R * Ib.I_com * X_W_k.R.transpose();
+  const Vector6 h = inertia_times(Ib.mass, c, I_com, d.v[k]);
+  d.f[k] = inertia_times(Ib.mass, c, I_com, d.a[k]) + cross_force(d.v[k], h);
+  d.F[k] = d.f[k];
+
+  if (keep_inertia) {
+    d.d2S_dt2[k] = cross_motion(a_p, d.S[k]) + cross_motion(v_p, d.dS_dt[k]);
+    const Inertia Iw{Ib.mass, c, I_com};
+    const Matrix6 I6 = Iw.matrix();
+    d.Ic[k] = I6;
+    // B_k x = v ×* (I x) − I (v × x) + x ×* (I v). With X = (v×*) I and (v×*) = −(v×)ᵀ, I = Iᵀ:
+    // −I (v×) = Xᵀ, so one 6×6 product serves both terms.
+    const Matrix6 X = crf_matrix(d.v[k]) * I6;
+    d.Bc[k] = X + X.transpose();
+    d.Bc[k] += crf_right_matrix(h);
+    if (d.keep_body_inertias) d.I_body[k] = d.Ic[k], d.B_body[k] = d.Bc[k];
+  }
+}
+
 void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                   const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& qdd,
                   bool keep_inertia) {
   const Vector6 a0 = root_acceleration();
-  for (int k = 0; k < model.nq; ++k) {
-    const int p = model.parent[k];
-    place_body(model, d, k, q[k]);
-    const Pose& X_W_k = d.X_W_body[k];
-
-    const Vector6 v_p = p < 0 ? Vector6::Zero() : d.v[p];
-    const Vector6 a_p = p < 0 ? a0 : d.a[p];
-    d.v[k] = v_p + d.S[k] * qd[k];
-    d.dS_dt[k] = cross_motion(v_p, d.S[k]);  // Ψ̇_k = v_p × S_k = v_k × S_k
-    d.a[k] = a_p + d.S[k] * qdd[k] + d.dS_dt[k] * qd[k];
-
-    const Inertia& Ib = model.inertia[k];
-    const Vector3 c = X_W_k.act(Ib.com);
-    const Matrix3 I_com = X_W_k.R * Ib.I_com * X_W_k.R.transpose();
-    const Vector6 h = inertia_times(Ib.mass, c, I_com, d.v[k]);
-    d.f[k] = inertia_times(Ib.mass, c, I_com, d.a[k]) + cross_force(d.v[k], h);
-    d.F[k] = d.f[k];
-
-    if (keep_inertia) {
-      d.d2S_dt2[k] = cross_motion(a_p, d.S[k]) + cross_motion(v_p, d.dS_dt[k]);
-      const Inertia Iw{Ib.mass, c, I_com};
-      const Matrix6 I6 = Iw.matrix();
-      d.Ic[k] = I6;
-      // B_k x = v ×* (I x) − I (v × x) + x ×* (I v). With X = (v×*) I and (v×*) = −(v×)ᵀ, I = Iᵀ:
-      // −I (v×) = Xᵀ, so one 6×6 product serves both terms.
-      const Matrix6 X = crf_matrix(d.v[k]) * I6;
-      d.Bc[k] = X + X.transpose();
-      d.Bc[k] += crf_right_matrix(h);
-    }
-  }
+  for (int k = 0; k < model.nq; ++k) forward_body(model, d, k, q, qd, qdd, keep_inertia, a0);
 }
 
-/// Backward pass: subtree forces, joint torques, base wrench.
-void backward_pass(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                   bool composite) {
+/// Backward pass: subtree forces, joint torques, base wrench. With `only`, bodies k with !only[k]
+/// keep their torques and composites from the previous pass (their subtrees did not change); the
+/// additions into each composite still run in the same order, so the results are bitwise those of
+/// a full pass.
+[[gnu::always_inline]] inline void backward_pass(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                   bool composite, const char* only = nullptr) {
   d.base_wrench = inertia_times(model.root_inertia.mass, model.root_inertia.com, model.root_inertia.I_com,
                                 root_acceleration());
   for (int k = model.nq - 1; k >= 0; --k) {
-    d.tau_rigid[k] = d.S[k].dot(d.F[k]);
+    if (!only || only[k]) d.tau_rigid[k] = d.S[k].dot(d.F[k]);
     const int p = model.parent[k];
     if (p >= 0) {
+      if (only && !only[p]) continue;
       d.F[p] += d.F[k];
       if (composite) {
         d.Ic[p] += d.Ic[k];
@@ -123,7 +141,47 @@ void backward_pass(const Model& model, Data& d, const JointFriction& fr, const E
   }
   // eq. (12)
   for (int k = 0; k < model.nq; ++k)
-    d.tau[k] = d.tau_rigid[k] + (2.0 * fr.ud[k] / std::numbers::pi) * std::atan(fr.cr * qd[k]) + fr.uv[k] * qd[k];
+    if (!only || only[k])
+      d.tau[k] = d.tau_rigid[k] + (2.0 * fr.ud[k] / std::numbers::pi) * std::atan(fr.cr * qd[k]) + fr.uv[k] * qd[k];
+}
+
+/// The derivative entries of rnea_derivatives from the composites (identities in rnea.hpp). With
+/// `only`, just the joints i with only[i]: their columns G_i, H_i, K_i and their loops over
+/// j ≼ i, which write entries (i, j) and (j, i); every other entry reads nothing that changed.
+[[gnu::always_inline]] inline void derivative_entries(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                        const char* only = nullptr) {
+  for (int j = 0; j < model.nq; ++j) {
+    if (only && !only[j]) continue;
+    const Vector6 IcS = d.Ic[j] * d.S[j];
+    d.K[j] = IcS;
+    d.G[j].noalias() = d.Ic[j] * d.d2S_dt2[j] + d.Bc[j] * d.dS_dt[j];
+    d.G[j] += cross_force(d.S[j], d.F[j]);
+    d.H[j].noalias() = 2.0 * (d.Ic[j] * d.dS_dt[j]) + d.Bc[j] * d.S[j];
+    d.dwrench_dq.col(j) = d.G[j];
+    d.dwrench_dqd.col(j) = d.H[j];
+    d.dwrench_dqdd.col(j) = d.K[j];
+  }
+  for (int i = 0; i < model.nq; ++i) {
+    if (only && !only[i]) continue;
+    const Vector6 SI = d.Ic[i] * d.S[i];                 // Ic symmetric: S_iᵀ Ic_i
+    const Vector6 SB = d.Bc[i].transpose() * d.S[i];     // (S_iᵀ Bc_i)ᵀ
+    for (int j : model.support[i]) {                     // j ≼ i
+      d.dtau_dq(i, j) = SI.dot(d.d2S_dt2[j]) + SB.dot(d.dS_dt[j]);
+      d.dtau_dqd(i, j) = 2.0 * SI.dot(d.dS_dt[j]) + SB.dot(d.S[j]);
+      d.dtau_dqdd(i, j) = SI.dot(d.S[j]);
+      if (j != i) {                                      // j ≺ i: row j, column i
+        d.dtau_dq(j, i) = d.S[j].dot(d.G[i]);
+        d.dtau_dqd(j, i) = d.S[j].dot(d.H[i]);
+        d.dtau_dqdd(j, i) = d.S[j].dot(d.K[i]);
+      }
+    }
+  }
+  // eq. (12): ∂/∂q̇ of the friction terms (the loop above has just rewritten the diagonal).
+  for (int k = 0; k < model.nq; ++k) {
+    if (only && !only[k]) continue;
+    const double x = fr.cr * qd[k];
+    d.dtau_dqd(k, k) += (2.0 * fr.ud[k] / std::numbers::pi) * fr.cr / (1.0 + x * x) + fr.uv[k];
+  }
 }
 
 }  // namespace
@@ -142,36 +200,30 @@ void rnea_derivatives(const Model& model, Data& d, const JointFriction& fr, cons
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& qdd) {
   forward_pass(model, d, q, qd, qdd, true);
   backward_pass(model, d, fr, qd, true);
+  derivative_entries(model, d, fr, qd);
+}
 
-  for (int j = 0; j < model.nq; ++j) {
-    const Vector6 IcS = d.Ic[j] * d.S[j];
-    d.K[j] = IcS;
-    d.G[j].noalias() = d.Ic[j] * d.d2S_dt2[j] + d.Bc[j] * d.dS_dt[j];
-    d.G[j] += cross_force(d.S[j], d.F[j]);
-    d.H[j].noalias() = 2.0 * (d.Ic[j] * d.dS_dt[j]) + d.Bc[j] * d.S[j];
-    d.dwrench_dq.col(j) = d.G[j];
-    d.dwrench_dqd.col(j) = d.H[j];
-    d.dwrench_dqdd.col(j) = d.K[j];
-  }
-  for (int i = 0; i < model.nq; ++i) {
-    const Vector6 SI = d.Ic[i] * d.S[i];                 // Ic symmetric: S_iᵀ Ic_i
-    const Vector6 SB = d.Bc[i].transpose() * d.S[i];     // (S_iᵀ Bc_i)ᵀ
-    for (int j : model.support[i]) {                     // j ≼ i
-      d.dtau_dq(i, j) = SI.dot(d.d2S_dt2[j]) + SB.dot(d.dS_dt[j]);
-      d.dtau_dqd(i, j) = 2.0 * SI.dot(d.dS_dt[j]) + SB.dot(d.S[j]);
-      d.dtau_dqdd(i, j) = SI.dot(d.S[j]);
-      if (j != i) {                                      // j ≺ i: row j, column i
-        d.dtau_dq(j, i) = d.S[j].dot(d.G[i]);
-        d.dtau_dqd(j, i) = d.S[j].dot(d.H[i]);
-        d.dtau_dqdd(j, i) = d.S[j].dot(d.K[i]);
-      }
-    }
-  }
-  // eq. (12): ∂/∂q̇ of the friction terms.
+void rnea_derivatives_update(const Model& model, Data& d, const JointFriction& fr,
+                             const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                             const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed) {
+  if (!d.keep_body_inertias) throw std::logic_error("rnea_derivatives_update: data.keep_body_inertias is off");
+  // moved: the bodies at or below a changed joint (their poses change); touched: the bodies with a
+  // moved body in their subtree (their composites change), i.e. moved bodies and their ancestors.
+  std::fill(d.moved.begin(), d.moved.end(), 0);
+  for (int c : changed) d.moved[c] = 1;
+  for (int k = 0; k < model.nq; ++k)
+    if (const int p = model.parent[k]; p >= 0 && d.moved[p]) d.moved[k] = 1;
+  d.touched = d.moved;
+  for (int k = model.nq - 1; k >= 0; --k)
+    if (const int p = model.parent[k]; p >= 0 && d.touched[k]) d.touched[p] = 1;
+
+  const Vector6 a0 = root_acceleration();
   for (int k = 0; k < model.nq; ++k) {
-    const double x = fr.cr * qd[k];
-    d.dtau_dqd(k, k) += (2.0 * fr.ud[k] / std::numbers::pi) * fr.cr / (1.0 + x * x) + fr.uv[k];
+    if (d.moved[k]) forward_body(model, d, k, q, qd, qdd, true, a0);
+    else if (d.touched[k]) d.F[k] = d.f[k], d.Ic[k] = d.I_body[k], d.Bc[k] = d.B_body[k];  // composites restart
   }
+  backward_pass(model, d, fr, qd, true, d.touched.data());
+  derivative_entries(model, d, fr, qd, d.touched.data());
 }
 
 void velocity_hessian(const Model& model, const Data& d, const JointFriction& fr,

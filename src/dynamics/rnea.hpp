@@ -1,6 +1,8 @@
 #pragma once
 // Recursive Newton–Euler inverse dynamics (RBDA §5.3) in the world frame, with the base wrench
 // and regularized joint friction, and its analytic derivatives.
+#include <span>
+
 #include <Eigen/Core>
 
 #include "dynamics/data.hpp"
@@ -28,6 +30,16 @@ void rnea(const Model& model, Data& data, const JointFriction& friction,
 void rnea_derivatives(const Model& model, Data& data, const JointFriction& friction,
                       const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                       const Eigen::Ref<const Eigen::VectorXd>& qdd);
+
+/// rnea_derivatives at (q, qd, qdd) for `data` that holds a rnea_derivatives (or _update) result
+/// at the same qd and qdd and a q differing only in the joints `changed`. Recomputes the bodies at
+/// or below a changed joint, the composites of their ancestors, and the derivative entries of
+/// those joints; the rest of `data` cannot have changed. Bitwise equal to a full call (the
+/// Hessian's differences along q rely on it; tested), and cheaper the deeper the changed joints:
+/// a hand joint touches its own chain, a support-ankle joint the whole robot.
+void rnea_derivatives_update(const Model& model, Data& data, const JointFriction& friction,
+                             const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                             const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed);
 
 /// ∂²(yᵀu + zᵀW)/∂q̇² (nq × nq) at the state of the last rnea or rnea_derivatives call, for fixed
 /// weights y (per joint) and z (on the base wrench W): the curvature of the velocity-product terms

@@ -651,7 +651,10 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = std::max(1, c_.threads);
-  if (static_cast<int>(hess_states_.size()) != threads) hess_states_.assign(threads, InstantState(model_));
+  if (static_cast<int>(hess_states_.size()) != threads) {
+    hess_states_.assign(threads, InstantState(model_));
+    for (InstantState& st : hess_states_) st.data.keep_body_inertias = true;  // for rnea_derivatives_update
+  }
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   const double tf0 = tf(x);
@@ -687,11 +690,17 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     instant_state_gradient(i, base, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g0.data());
     st.s = base.s;
     st.w = base.w;
+    st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
     for (int d = 0; d < nq; ++d) {
-      st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
-      const double h = kRelStep * std::max(1.0, std::abs(st.q[d]));
-      st.q[d] += h;
-      compute(st, true);
+      const double h = kRelStep * std::max(1.0, std::abs(base.q[d]));
+      st.q[d] = base.q[d] + h;
+      if (d == 0) {
+        compute(st, true);
+      } else {  // from the previous column's state: q_{d−1} back, q_d moved (bitwise a full compute)
+        st.q[d - 1] = base.q[d - 1];
+        const int changed[2] = {d - 1, d};
+        dynamics::rnea_derivatives_update(model_, st.data, friction_, st.q, st.qd, st.qdd, changed);
+      }
       instant_state_gradient(i, st, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g1.data());
       Hs.col(d) = (g1 - g0) / h;
     }
