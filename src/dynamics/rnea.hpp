@@ -35,8 +35,10 @@ void rnea_derivatives(const Model& model, Data& data, const JointFriction& frict
 /// at the same qd and qdd and a q differing only in the joints `changed`. Recomputes the bodies at
 /// or below a changed joint, the composites of their ancestors, and the derivative entries of
 /// those joints; the rest of `data` cannot have changed. Bitwise equal to a full call (the
-/// Hessian's differences along q rely on it; tested), and cheaper the deeper the changed joints:
-/// a hand joint touches its own chain, a support-ankle joint the whole robot.
+/// Hessian's differences along q rely on it; tested), and cheaper the farther the changed joints
+/// are from the root: a wrist joint moves one hand and touches the chain from it to the root, a
+/// support-ankle joint moves the whole robot. `data.keep_body_inertias` must be on (else
+/// std::logic_error).
 void rnea_derivatives_update(const Model& model, Data& data, const JointFriction& friction,
                              const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                              const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed);
