@@ -51,6 +51,32 @@ void BM_RneaDerivatives(benchmark::State& bench) {
 }
 BENCHMARK(BM_RneaDerivatives);
 
+/// The Hessian's walk along q: one full rnea_derivatives, then for each joint d the update with
+/// q_{d−1} restored and q_d moved (what lagrangian_hessian does at every instant). Reported per
+/// joint, to compare with one full call.
+void BM_RneaDerivativesUpdateWalk(benchmark::State& bench) {
+  Hrp2AtRandomState h;
+  h.data.keep_body_inertias = true;
+  const int n = h.model.nq;
+  Eigen::VectorXd q = h.state.q;
+  for (auto _ : bench) {
+    dynamics::rnea_derivatives(h.model, h.data, h.friction, q, h.state.qd, h.state.qdd);
+    for (int d = 1; d < n; ++d) {
+      q[d - 1] = h.state.q[d - 1];
+      q[d] = h.state.q[d] + 1e-8;
+      const int changed[2] = {d - 1, d};
+      dynamics::rnea_derivatives_update(h.model, h.data, h.friction, q, h.state.qd, h.state.qdd, changed);
+      benchmark::DoNotOptimize(h.data.dtau_dq.data());
+      benchmark::ClobberMemory();
+    }
+    q[n - 1] = h.state.q[n - 1];
+  }
+  bench.SetItemsProcessed(bench.iterations() * n);
+  bench.counters["per_joint_us"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RneaDerivativesUpdateWalk);
+
 /// The same Jacobians (of u and of the base wrench, w.r.t. q, qd, qdd) by central differences:
 /// 2 · 3 · nq = 180 RNEA calls.
 void BM_FiniteDifferenceDerivatives(benchmark::State& bench) {
