@@ -180,6 +180,54 @@ TEST_P(RneaDerivatives, UpdateAfterChangedJointsIsBitwiseAFullEvaluation) {
   }
 }
 
+TEST_P(RneaDerivatives, VjpIsTheTransposedMatricesTimesTheWeights) {
+  // rnea_vjp against dtau_*ᵀ y + dwrench_*ᵀ z from the matrices, after a full call and after an
+  // update without the matrices (which must give rnea_vjp bitwise what a full call gives).
+  const Model model = load_model(test::robot_path(GetParam().urdf),
+                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
+  JointFriction fr = JointFriction::from_model(model, 10.0);
+  fr.ud.array() += 0.5;
+  fr.uv.array() += 0.2;
+  const int n = model.nq;
+  Data full(model), walk(model);
+  walk.keep_body_inertias = true;
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int s = 0; s < 5; ++s) {
+    const auto st = test::random_state(model, rng);
+    Eigen::VectorXd y(n);
+    for (int j = 0; j < n; ++j) y[j] = uni(rng);
+    Vector6 z;
+    for (int k = 0; k < 6; ++k) z[k] = 100.0 * uni(rng);
+    dynamics::rnea_derivatives(model, full, fr, st.q, st.qd, st.qdd);
+    Eigen::VectorXd g(3 * n);
+    dynamics::rnea_vjp(model, full, fr, st.qd, y, z, g.data(), g.data() + n, g.data() + 2 * n);
+    const Eigen::MatrixXd* M[3] = {&full.dtau_dq, &full.dtau_dqd, &full.dtau_dqdd};
+    const Matrix6X* W[3] = {&full.dwrench_dq, &full.dwrench_dqd, &full.dwrench_dqdd};
+    for (int b = 0; b < 3; ++b) {
+      const Eigen::VectorXd ref = M[b]->transpose() * y + W[b]->transpose() * z;
+      const double scale = 1.0 + ref.cwiseAbs().maxCoeff();
+      for (int j = 0; j < n; ++j)
+        ASSERT_NEAR(g[b * n + j], ref[j], 1e-12 * scale) << "block " << b << " joint " << model.joint_names[j];
+    }
+    // The Hessian's walk without matrices: same vjp bits as a full call at each step.
+    Eigen::VectorXd q = st.q, gw(3 * n), gf(3 * n);
+    dynamics::rnea_derivatives(model, walk, fr, q, st.qd, st.qdd);
+    for (int d = 1; d < n; ++d) {
+      q[d - 1] = st.q[d - 1];
+      q[d] = st.q[d] + 0.1;
+      const int changed[2] = {d - 1, d};
+      dynamics::rnea_derivatives_update(model, walk, fr, q, st.qd, st.qdd, changed, false);
+      EXPECT_FALSE(walk.matrices_current);
+      dynamics::rnea_derivatives(model, full, fr, q, st.qd, st.qdd);
+      dynamics::rnea_vjp(model, walk, fr, st.qd, y, z, gw.data(), gw.data() + n, gw.data() + 2 * n);
+      dynamics::rnea_vjp(model, full, fr, st.qd, y, z, gf.data(), gf.data() + n, gf.data() + 2 * n);
+      ASSERT_TRUE((gw.array() == gf.array()).all()) << "after joint " << model.joint_names[d];
+      ASSERT_TRUE((walk.tau.array() == full.tau.array()).all());
+    }
+  }
+}
+
 TEST(RneaDerivativesUpdate, RefusesDataWithoutBodyInertias) {
   const Model model = load_model(test::robot_path("tree.urdf"), std::nullopt);
   const JointFriction fr = JointFriction::from_model(model, 10.0);

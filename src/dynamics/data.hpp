@@ -49,7 +49,9 @@ struct Data {
   std::vector<Matrix6> I_body, B_body;
   std::vector<char> moved, touched;
   std::vector<Vector6> G, H, K;       // per-joint columns shared by its ancestors and the base
+  std::vector<Vector6> SI, SB;        // S_kᵀ Ic_k and S_kᵀ Bc_k (as columns), shared by k's row
   Eigen::MatrixXd dtau_dq, dtau_dqd, dtau_dqdd;  // of u (friction included in dtau_dqd)
+  bool matrices_current = false;      // dtau_* are those of the last state (false after an update without them)
   Eigen::Matrix<double, 6, Eigen::Dynamic> dwrench_dq, dwrench_dqd, dwrench_dqdd;
 };
 

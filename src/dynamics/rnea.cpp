@@ -32,6 +32,8 @@ Data::Data(const Model& model)
       G(model.nq, Vector6::Zero()),
       H(model.nq, Vector6::Zero()),
       K(model.nq, Vector6::Zero()),
+      SI(model.nq, Vector6::Zero()),
+      SB(model.nq, Vector6::Zero()),
       dtau_dq(Eigen::MatrixXd::Zero(model.nq, model.nq)),
       dtau_dqd(Eigen::MatrixXd::Zero(model.nq, model.nq)),
       dtau_dqdd(Eigen::MatrixXd::Zero(model.nq, model.nq)),
@@ -146,10 +148,12 @@ void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::Vec
 }
 
 /// The derivative entries of rnea_derivatives from the composites (identities in rnea.hpp). With
-/// `only`, just the joints i with only[i]: their columns G_i, H_i, K_i and their loops over
-/// j ≼ i, which write entries (i, j) and (j, i); every other entry reads nothing that changed.
-[[gnu::always_inline]] inline void derivative_entries(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                        const char* only = nullptr) {
+/// `only`, just the joints i with only[i]: their columns G_i, H_i, K_i, their S_iᵀIc_i, S_iᵀBc_i
+/// and their loops over j ≼ i, which write entries (i, j) and (j, i); every other entry reads
+/// nothing that changed. Without `matrices`, the loops (the matrices dtau_*) are skipped.
+[[gnu::always_inline]] inline void derivative_entries(const Model& model, Data& d, const JointFriction& fr,
+                                                      const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                                      const char* only = nullptr, bool matrices = true) {
   for (int j = 0; j < model.nq; ++j) {
     if (only && !only[j]) continue;
     const Vector6 IcS = d.Ic[j] * d.S[j];
@@ -163,8 +167,14 @@ void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::Vec
   }
   for (int i = 0; i < model.nq; ++i) {
     if (only && !only[i]) continue;
-    const Vector6 SI = d.Ic[i] * d.S[i];                 // Ic symmetric: S_iᵀ Ic_i
-    const Vector6 SB = d.Bc[i].transpose() * d.S[i];     // (S_iᵀ Bc_i)ᵀ
+    d.SI[i].noalias() = d.Ic[i] * d.S[i];                // Ic symmetric: S_iᵀ Ic_i
+    d.SB[i].noalias() = d.Bc[i].transpose() * d.S[i];    // (S_iᵀ Bc_i)ᵀ
+  }
+  if (!matrices) return;
+  for (int i = 0; i < model.nq; ++i) {
+    if (only && !only[i]) continue;
+    const Vector6& SI = d.SI[i];
+    const Vector6& SB = d.SB[i];
     for (int j : model.support[i]) {                     // j ≼ i
       d.dtau_dq(i, j) = SI.dot(d.d2S_dt2[j]) + SB.dot(d.dS_dt[j]);
       d.dtau_dqd(i, j) = 2.0 * SI.dot(d.dS_dt[j]) + SB.dot(d.S[j]);
@@ -201,11 +211,13 @@ void rnea_derivatives(const Model& model, Data& d, const JointFriction& fr, cons
   forward_pass(model, d, q, qd, qdd, true);
   backward_pass(model, d, fr, qd, true);
   derivative_entries(model, d, fr, qd);
+  d.matrices_current = true;
 }
 
 void rnea_derivatives_update(const Model& model, Data& d, const JointFriction& fr,
                              const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                             const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed) {
+                             const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed,
+                             bool matrices) {
   if (!d.keep_body_inertias) throw std::logic_error("rnea_derivatives_update: data.keep_body_inertias is off");
   // moved: the bodies at or below a changed joint (their poses change); touched: the bodies with a
   // moved body in their subtree (their composites change), i.e. moved bodies and their ancestors.
@@ -223,7 +235,27 @@ void rnea_derivatives_update(const Model& model, Data& d, const JointFriction& f
     else if (d.touched[k]) d.F[k] = d.f[k], d.Ic[k] = d.I_body[k], d.Bc[k] = d.B_body[k];  // composites restart
   }
   backward_pass(model, d, fr, qd, true, d.touched.data());
-  derivative_entries(model, d, fr, qd, d.touched.data());
+  derivative_entries(model, d, fr, qd, d.touched.data(), matrices);
+  d.matrices_current = matrices;
+}
+
+void rnea_vjp(const Model& model, const Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
+              const Eigen::Ref<const Eigen::VectorXd>& y, const Vector6& z, double* out_q, double* out_qd,
+              double* out_qdd) {
+  thread_local std::vector<Vector6> A, B, P;  // scratch, sized once per thread
+  A.resize(model.nq), B.resize(model.nq), P.resize(model.nq);
+  for (int j = 0; j < model.nq; ++j) A[j] = y[j] * d.SI[j], B[j] = y[j] * d.SB[j];
+  for (int j = model.nq - 1; j >= 0; --j)  // subtree sums
+    if (const int p = model.parent[j]; p >= 0) A[p] += A[j], B[p] += B[j];
+  for (int j = 0; j < model.nq; ++j) {
+    const int p = model.parent[j];
+    P[j] = p < 0 ? z : Vector6(P[p] + y[p] * d.S[p]);  // z + Σ_{i ≺ j} y_i S_i
+    out_q[j] = d.d2S_dt2[j].dot(A[j]) + d.dS_dt[j].dot(B[j]) + d.G[j].dot(P[j]);
+    out_qd[j] = 2.0 * d.dS_dt[j].dot(A[j]) + d.S[j].dot(B[j]) + d.H[j].dot(P[j]);
+    out_qdd[j] = d.S[j].dot(A[j]) + d.K[j].dot(P[j]);
+    const double x = fr.cr * qd[j];  // eq. (12)
+    out_qd[j] += y[j] * ((2.0 * fr.ud[j] / std::numbers::pi) * fr.cr / (1.0 + x * x) + fr.uv[j]);
+  }
 }
 
 void velocity_hessian(const Model& model, const Data& d, const JointFriction& fr,

@@ -41,7 +41,20 @@ void rnea_derivatives(const Model& model, Data& data, const JointFriction& frict
 /// std::logic_error).
 void rnea_derivatives_update(const Model& model, Data& data, const JointFriction& friction,
                              const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                             const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed);
+                             const Eigen::Ref<const Eigen::VectorXd>& qdd, std::span<const int> changed,
+                             bool matrices = true);
+// With matrices = false the update skips the matrices dtau_* (left stale, data.matrices_current
+// false) and keeps what rnea_vjp reads.
+
+/// (∂u/∂(q, q̇, q̈))ᵀ y + (∂W/∂(q, q̇, q̈))ᵀ z (nq values into each of out_q, out_qd, out_qdd) at the
+/// state of the last rnea_derivatives or rnea_derivatives_update, in O(nq) from the identities
+/// above without the matrices: with A_j = Σ_{i ⪰ j} y_i Ic_i S_i, B_j = Σ_{i ⪰ j} y_i Bc_iᵀ S_i and
+/// P_j = z + Σ_{i ≺ j} y_i S_i,
+///   out_q[j] = Ψ̈_j·A_j + Ψ̇_j·B_j + G_j·P_j,  out_qd[j] = 2Ψ̇_j·A_j + S_j·B_j + H_j·P_j + y_j u_f,j',
+///   out_qdd[j] = S_j·A_j + K_j·P_j.
+void rnea_vjp(const Model& model, const Data& data, const JointFriction& friction,
+              const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
+              const Vector6& z, double* out_q, double* out_qd, double* out_qdd);
 
 /// ∂²(yᵀu + zᵀW)/∂q̇² (nq × nq) at the state of the last rnea or rnea_derivatives call, for fixed
 /// weights y (per joint) and z (on the base wrench W): the curvature of the velocity-product terms

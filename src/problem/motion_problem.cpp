@@ -648,6 +648,42 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
   }
 }
 
+void MotionProblem::hessian_state_gradient(int i, const InstantState& st, double tf_now, double sigma,
+                                           const double* lambda, DynamicsWeights& dw, double* cq, double* cqd,
+                                           double* cqdd, double* out) const {
+  const int nq = model_.nq;
+  // The rows through u and W, and the criterion: y·∂u/∂s + z·∂W/∂s (rnea_vjp), plus the explicit
+  // q̇ term of u·q̇ (eq. 20).
+  instant_dynamics_weights(i, st, tf_now, sigma, lambda, dw);
+  dynamics::rnea_vjp(model_, st.data, friction_, st.qd, dw.y, dw.z, out, out + nq, out + 2 * nq);
+  if (dw.u_qd != 0.0)
+    for (int j = 0; j < nq; ++j) out[nq + j] += dw.u_qd * st.data.tau[j];
+  if (!lambda) return;
+  for (int r : rows_at_instant_[i]) {
+    if (lambda[r] == 0.0) continue;
+    const Row& row = rows_[r];
+    const double scale = (row.instant2 == i ? -1.0 : 1.0) * lambda[r];
+    switch (row.kind) {
+      case Kind::kActuator:  // through u (in y); its explicit q̇/ω0 term is constant
+      case Kind::kFrictionCone:
+      case Kind::kTakeOff:
+      case Kind::kCopXMax:
+      case Kind::kCopXMin:
+      case Kind::kCopYMax:
+      case Kind::kCopYMin:     // through W alone: in z
+      case Kind::kJointLimit:
+      case Kind::kVelocity: continue;  // linear in q or q̇: constant gradients
+      default: break;                  // functions of q: position, half-space, CoM, orientation
+    }
+    row_gradient(row, st, cq, cqd, cqdd);
+    const int n = static_cast<int>(row.joints.size());
+    for (int k = 0; k < n; ++k) {
+      const int j = row.joints[k];
+      out[j] += scale * cq[k], out[nq + j] += scale * cqd[k], out[2 * nq + j] += scale * cqdd[k];
+    }
+  }
+}
+
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = std::max(1, c_.threads);
@@ -681,13 +717,13 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     thread_local std::vector<double> c1, c2, c3;
     thread_local Eigen::VectorXd g0, g1;
     thread_local Eigen::MatrixXd J, JtD, Hv;  // scratch, sized once per thread
-    thread_local DynamicsWeights dw;
+    thread_local DynamicsWeights dw, dwf;
     c1.resize(nq), c2.resize(nq), c3.resize(nq), g0.resize(3 * nq), g1.resize(3 * nq);
     J.resize(nq + 6, 2 * nq), JtD.resize(2 * nq, nq + 6), Hv.resize(nq, nq);
     Eigen::MatrixXd& Hs = hess_state_[i];
     Hs.resize(3 * nq, 3 * nq);
     const InstantState& base = instants_[i];
-    instant_state_gradient(i, base, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g0.data());
+    hessian_state_gradient(i, base, tf0, sigma, lambda, dwf, c1.data(), c2.data(), c3.data(), g0.data());
     st.s = base.s;
     st.w = base.w;
     st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
@@ -699,9 +735,9 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
       } else {  // from the previous column's state: q_{d−1} back, q_d moved (bitwise a full compute)
         st.q[d - 1] = base.q[d - 1];
         const int changed[2] = {d - 1, d};
-        dynamics::rnea_derivatives_update(model_, st.data, friction_, st.q, st.qd, st.qdd, changed);
+        dynamics::rnea_derivatives_update(model_, st.data, friction_, st.q, st.qd, st.qdd, changed, false);
       }
-      instant_state_gradient(i, st, tf0, sigma, lambda, c1.data(), c2.data(), c3.data(), g1.data());
+      hessian_state_gradient(i, st, tf0, sigma, lambda, dwf, c1.data(), c2.data(), c3.data(), g1.data());
       Hs.col(d) = (g1 - g0) / h;
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();

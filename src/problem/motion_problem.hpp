@@ -183,6 +183,13 @@ class MotionProblem {
   };
   void instant_dynamics_weights(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                 DynamicsWeights& out) const;
+  /// instant_state_gradient by another route, for the Hessian's differences along q, so without the
+  /// terms constant in q (they cancel there: the linear rows, the actuator's q̇ term): the
+  /// criterion and the rows through u and W as dynamics::rnea_vjp of instant_dynamics_weights, the
+  /// rows that are functions of q by row_gradient. Reads no dtau_* matrix, so st may come from an
+  /// update without them.
+  void hessian_state_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+                              DynamicsWeights& dw, double* cq, double* cqd, double* cqdd, double* out) const;
   /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
   /// weights, and the tf entry).
   void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
