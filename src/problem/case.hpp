@@ -84,9 +84,9 @@ struct Case {
   // [solver]
   // "lbfgs": limited-memory BFGS only (the paper's); "exact": the Lagrangian Hessian
   // (MotionProblem::lagrangian_hessian: differences of the exact gradients along q, the rest in
-  // closed form); "lbfgs-then-exact": L-BFGS for at most lbfgs_iterations, then the
-  // exact Hessian warm-started from there to converge.
-  std::string hessian = "lbfgs-then-exact";
+  // closed form), from a cold start with μ0 = 1e-2; "lbfgs-then-exact": L-BFGS for at most
+  // lbfgs_iterations, then the exact Hessian warm-started from there to converge.
+  std::string hessian = "exact";
   int lbfgs_iterations = 100;
   int lbfgs_history = 70;
   int max_iter = 1000;

@@ -108,6 +108,11 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   if (warm) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("mu_init", 1e-4);
+  } else if (exact_hessian) {
+    // A cold start with the exact Hessian: μ0 = 1e-2 rather than Ipopt's 0.1. Measured on the kick
+    // and its sweeps (README, "Measured"): 0.1 and 3e-2 wander into higher optima, 3e-3 takes
+    // longer; 1e-2 needed 36% fewer iterations than L-BFGS then exact over 38 sweep cases.
+    o.SetNumericValue("mu_init", 1e-2);
   }
   for (const auto& [k, v] : c.ipopt_options)
     if (!set_option(*app, k, v))
