@@ -24,6 +24,18 @@ struct Case {
 
 class RneaDerivatives : public ::testing::TestWithParam<Case> {};
 
+Model load_param_model(const Case& c) {
+  return load_model(test::robot_path(c.urdf), c.root.empty() ? std::nullopt : std::optional<std::string>(c.root));
+}
+
+/// The URDF friction plus some on every joint, so eq. (12) is exercised everywhere.
+JointFriction friction_on_every_joint(const Model& model) {
+  JointFriction fr = JointFriction::from_model(model, 10.0);
+  fr.ud.array() += 0.5;
+  fr.uv.array() += 0.2;
+  return fr;
+}
+
 /// Finite-difference Jacobians of (τ, base wrench) w.r.t. one of q, qd, qdd (which = 0, 1, 2).
 void fd_jacobian(const Model& model, const JointFriction& fr, const test::RandomState& st, int which,
                  Eigen::MatrixXd& J_tau, Matrix6X& J_wrench) {
@@ -46,11 +58,8 @@ void fd_jacobian(const Model& model, const JointFriction& fr, const test::Random
 }
 
 TEST_P(RneaDerivatives, MatchCentralFiniteDifferencesAndSkippedBlocksAreZero) {
-  const Model model = load_model(test::robot_path(GetParam().urdf),
-                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
-  JointFriction fr = JointFriction::from_model(model, 10.0);
-  fr.ud.array() += 0.5;  // exercise eq. (12) on every joint
-  fr.uv.array() += 0.2;
+  const Model model = load_param_model(GetParam());
+  const JointFriction fr = friction_on_every_joint(model);
   Data d(model);
   std::mt19937 rng(7);
   for (int s = 0; s < 10; ++s) {
@@ -89,11 +98,8 @@ TEST_P(RneaDerivatives, MatchCentralFiniteDifferencesAndSkippedBlocksAreZero) {
 // ∂²(yᵀu + zᵀW)/∂q̇² in closed form against central differences of the analytic gradient
 // ∂(yᵀu + zᵀW)/∂q̇ = (∂u/∂q̇)ᵀ y + (∂W/∂q̇)ᵀ z, for random weights y, z.
 TEST_P(RneaDerivatives, VelocityHessianMatchesDifferencesOfTheVelocityGradient) {
-  const Model model = load_model(test::robot_path(GetParam().urdf),
-                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
-  JointFriction fr = JointFriction::from_model(model, 10.0);
-  fr.ud.array() += 0.5;
-  fr.uv.array() += 0.2;
+  const Model model = load_param_model(GetParam());
+  const JointFriction fr = friction_on_every_joint(model);
   Data d(model);
   std::mt19937 rng(8);
   std::uniform_real_distribution<double> w(-1.0, 1.0);
@@ -148,11 +154,8 @@ void expect_bitwise_equal(const Model& model, const Data& a, const Data& b, cons
 TEST_P(RneaDerivatives, UpdateAfterChangedJointsIsBitwiseAFullEvaluation) {
   // The Hessian's differences along q walk q_d → q_d + h joint after joint with
   // rnea_derivatives_update; it must give exactly what a full call gives at every step.
-  const Model model = load_model(test::robot_path(GetParam().urdf),
-                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
-  JointFriction fr = JointFriction::from_model(model, 10.0);
-  fr.ud.array() += 0.5;
-  fr.uv.array() += 0.2;
+  const Model model = load_param_model(GetParam());
+  const JointFriction fr = friction_on_every_joint(model);
   Data full(model), walk(model);
   walk.keep_body_inertias = true;
   std::mt19937 rng(11);
@@ -183,11 +186,8 @@ TEST_P(RneaDerivatives, UpdateAfterChangedJointsIsBitwiseAFullEvaluation) {
 TEST_P(RneaDerivatives, VjpIsTheTransposedMatricesTimesTheWeights) {
   // rnea_vjp against dtau_*ᵀ y + dwrench_*ᵀ z from the matrices, after a full call and after an
   // update without the matrices (which must give rnea_vjp bitwise what a full call gives).
-  const Model model = load_model(test::robot_path(GetParam().urdf),
-                                 GetParam().root.empty() ? std::nullopt : std::optional<std::string>(GetParam().root));
-  JointFriction fr = JointFriction::from_model(model, 10.0);
-  fr.ud.array() += 0.5;
-  fr.uv.array() += 0.2;
+  const Model model = load_param_model(GetParam());
+  const JointFriction fr = friction_on_every_joint(model);
   const int n = model.nq;
   Data full(model), walk(model);
   walk.keep_body_inertias = true;

@@ -574,16 +574,17 @@ void MotionProblem::instant_state_gradient(int i, const InstantState& st, double
     g.segment(2 * nq, nq).noalias() += scale * (st.data.dtau_dqdd.transpose() * dphi_du);
   }
   if (!lambda) return;  // the objective alone
-  for (int r : rows_at_instant_[i]) {
-    if (lambda[r] == 0.0) continue;
-    const Row& row = rows_[r];
-    row_gradient(row, st, cq, cqd, cqdd);
-    const double scale = (row.instant2 == i ? -1.0 : 1.0) * lambda[r];  // two-instant rows: value(instant) − value(instant2)
-    const int n = static_cast<int>(row.joints.size());
-    for (int k = 0; k < n; ++k) {
-      const int j = row.joints[k];
-      out[j] += scale * cq[k], out[nq + j] += scale * cqd[k], out[2 * nq + j] += scale * cqdd[k];
-    }
+  for_each_row_at(i, lambda, [&](const Row& row, double l) { add_row_state_gradient(row, st, l, cq, cqd, cqdd, out); });
+}
+
+void MotionProblem::add_row_state_gradient(const Row& row, const InstantState& st, double scale, double* cq,
+                                           double* cqd, double* cqdd, double* out) const {
+  const int nq = model_.nq;
+  row_gradient(row, st, cq, cqd, cqdd);
+  const int n = static_cast<int>(row.joints.size());
+  for (int k = 0; k < n; ++k) {
+    const int j = row.joints[k];
+    out[j] += scale * cq[k], out[nq + j] += scale * cqd[k], out[2 * nq + j] += scale * cqdd[k];
   }
 }
 
@@ -625,10 +626,7 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
     }
   }
   if (!lambda) return;
-  for (int r : rows_at_instant_[i]) {
-    if (lambda[r] == 0.0) continue;
-    const Row& row = rows_[r];
-    const double l = (row.instant2 == i ? -1.0 : 1.0) * lambda[r];
+  for_each_row_at(i, lambda, [&](const Row& row, double l) {
     switch (row.kind) {
       case Kind::kActuator: out.y[row.index] += l / model_.actuators[row.index].stall_torque; break;
       case Kind::kFrictionCone: {  // (f_x² + f_y² − μ² f_z²) with f = W_f / weight
@@ -645,7 +643,7 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
       case Kind::kCopYMin: out.z += l * contact_coefficients(row.kind); break;
       default: break;  // functions of q, or linear in q̇ alone
     }
-  }
+  });
 }
 
 void MotionProblem::hessian_state_gradient(int i, const InstantState& st, double tf_now, double sigma,
@@ -659,10 +657,7 @@ void MotionProblem::hessian_state_gradient(int i, const InstantState& st, double
   if (dw.u_qd != 0.0)
     for (int j = 0; j < nq; ++j) out[nq + j] += dw.u_qd * st.data.tau[j];
   if (!lambda) return;
-  for (int r : rows_at_instant_[i]) {
-    if (lambda[r] == 0.0) continue;
-    const Row& row = rows_[r];
-    const double scale = (row.instant2 == i ? -1.0 : 1.0) * lambda[r];
+  for_each_row_at(i, lambda, [&](const Row& row, double l) {
     switch (row.kind) {
       case Kind::kActuator:  // through u (in y); its explicit q̇/ω0 term is constant
       case Kind::kFrictionCone:
@@ -672,16 +667,10 @@ void MotionProblem::hessian_state_gradient(int i, const InstantState& st, double
       case Kind::kCopYMax:
       case Kind::kCopYMin:     // through W alone: in z
       case Kind::kJointLimit:
-      case Kind::kVelocity: continue;  // linear in q or q̇: constant gradients
-      default: break;                  // functions of q: position, half-space, CoM, orientation
+      case Kind::kVelocity: return;  // linear in q or q̇: constant gradients
+      default: add_row_state_gradient(row, st, l, cq, cqd, cqdd, out);  // functions of q: position, half-space, CoM, orientation
     }
-    row_gradient(row, st, cq, cqd, cqdd);
-    const int n = static_cast<int>(row.joints.size());
-    for (int k = 0; k < n; ++k) {
-      const int j = row.joints[k];
-      out[j] += scale * cq[k], out[nq + j] += scale * cqd[k], out[2 * nq + j] += scale * cqdd[k];
-    }
-  }
+  });
 }
 
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {

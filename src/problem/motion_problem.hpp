@@ -183,6 +183,16 @@ class MotionProblem {
   };
   void instant_dynamics_weights(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                 DynamicsWeights& out) const;
+  /// Calls f(row, l) for every row at instant i with a nonzero multiplier; l is the multiplier with
+  /// the sign of the row's share at i (two-instant rows: value(instant) − value(instant2)).
+  template <class F>
+  void for_each_row_at(int i, const double* lambda, F&& f) const {
+    for (int r : rows_at_instant_[i])
+      if (lambda[r] != 0.0) f(rows_[r], (rows_[r].instant2 == i ? -1.0 : 1.0) * lambda[r]);
+  }
+  /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
+  void add_row_state_gradient(const Row& row, const InstantState& st, double scale, double* cq, double* cqd,
+                              double* cqdd, double* out) const;
   /// instant_state_gradient by another route, for the Hessian's differences along q, so without the
   /// terms constant in q (they cancel there: the linear rows, the actuator's q̇ term): the
   /// criterion and the rows through u and W as dynamics::rnea_vjp of instant_dynamics_weights, the
