@@ -690,7 +690,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   //   ∂²L/∂p² = Σ_i A_iᵀ (∂²ℓ_i/∂s²) A_i,   s = (q, q̇, q̈) at instant i,
   // with A_i the 3nq × (live parameters) weights. The q columns of ∂²ℓ_i/∂s² by forward differences
   // of the analytic state gradient along q (nq dynamics evaluations per instant instead of one per
-  // live parameter, 4nq); the (q̇, q̈) rows of the q columns give the q̇ and q̈ columns' q rows by
+  // live parameter, 4nq; each an rnea_derivatives_update of what q_d moves, contracted by
+  // hessian_state_gradient without the derivative matrices); the (q̇, q̈) rows of the q columns give the q̇ and q̈ columns' q rows by
   // symmetry; the (q̇, q̈)–(q̇, q̈) block in closed form. Every row and the criterion depend on
   // (q̇, q̈) only through u, the base wrench W and q̇ itself, at most quadratically with diagonal
   // curvature (instant_dynamics_weights), u and W are linear in q̈ and quadratic in q̇

@@ -77,8 +77,9 @@ class MotionProblem {
 
   /// Lower triangle (row ≥ col, row-major order: (0,0), (1,0), (1,1), (2,0), …) of the Hessian of
   /// the Lagrangian σ f + Σ λ_r g_r, symmetrized; n(n+1)/2 values. Per instant in state space:
-  /// forward differences of the analytic state gradient along q, the q̇ and q̈ blocks in closed
-  /// form; the tf column by one forward difference (derivation in the .cpp).
+  /// forward differences of the analytic state gradient along q (incremental RNEA derivatives,
+  /// contracted in O(nq)), the q̇ and q̈ blocks in closed form; the tf column by one forward
+  /// difference (derivation in the .cpp).
   void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values);
   int num_hessian_nonzeros() const { return n_ * (n_ + 1) / 2; }
 
