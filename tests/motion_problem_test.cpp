@@ -210,6 +210,21 @@ TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
   }
 }
 
+// The same check for ∫Σu² (no u·q̇ term, y = 2u) and for a fixed duration (no tf column).
+TEST(MotionProblem, LagrangianHessianMatchesDifferencesForTorqueSquaredAndFixedTf) {
+  for (const char* variant : {"criterion.type=\"torque_squared\"", "motion.tf_free=false"}) {
+    Case c = load_case(std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml",
+                       {"motion.npj=7", "discretization.constraint_instants=5", "discretization.integration_points=21",
+                        variant});
+    const Model model = solver::load_case_model(c);
+    MotionProblem p(c, model);
+    std::mt19937 rng(23);
+    const std::vector<double> x = random_point(p, rng), lambda = random_multipliers(p, rng);
+    check_hessian(p, x, 0.7, lambda, std::string("Lagrangian, ") + variant);
+    check_hessian(p, x, 1.0, std::vector<double>(lambda.size(), 0.0), std::string("criterion alone, ") + variant);
+  }
+}
+
 // The study runner's 1-vs-2-worker results are bit for bit equal only if the Hessian does not
 // depend on the number of threads.
 TEST(MotionProblem, LagrangianHessianIsBitwiseTheSameWithOneAndTwoThreads) {
