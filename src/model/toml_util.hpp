@@ -20,18 +20,21 @@ inline std::string where(const std::string& file, const toml::node* node, const 
   return s;
 }
 
+/// A toml++ syntax error in `path` as InputError "PATH:LINE:COL: TOML syntax error: message".
+inline InputError syntax_error(const std::string& path, const toml::parse_error& e) {
+  const auto& b = e.source().begin;
+  return InputError(path + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
+                    ": TOML syntax error: " + std::string(e.description()));
+}
+
 /// Parses a TOML file; a syntax error becomes InputError "FILE:LINE:COL: message".
 inline toml::table parse_file(const std::string& path) {
   try {
     return toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    std::string msg(e.description());
-    if (msg.find("File could not be opened") != std::string::npos ||
-        msg.find("could not be opened") != std::string::npos)
+    if (std::string(e.description()).find("could not be opened") != std::string::npos)
       throw InputError(path + ": cannot open file");
-    throw InputError(path + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                     ": TOML syntax error: " + msg);
+    throw syntax_error(path, e);
   }
 }
 
@@ -41,9 +44,7 @@ inline toml::table parse_text(const std::string& text, const std::string& path) 
   try {
     return toml::parse(text, path);
   } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    throw InputError(path + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                     ": TOML syntax error: " + std::string(e.description()));
+    throw syntax_error(path, e);
   }
 }
 
