@@ -310,7 +310,7 @@ void MotionProblem::jacobian_structure(int* rows, int* cols) const {
   }
 }
 
-Eigen::MatrixXd MotionProblem::params(const double* x) const {
+Eigen::Map<const Eigen::MatrixXd> MotionProblem::params(const double* x) const {
   // Column j holds joint j's parameters: x is laid out joint after joint.
   return Eigen::Map<const Eigen::MatrixXd>(x, spline_.num_params(), model_.nq);
 }
@@ -347,7 +347,7 @@ void MotionProblem::ensure(const double* x, bool derivatives) {
   if (derivatives ? derivatives_valid_ : values_valid_) return;
   Stopwatch sw(eval_seconds_);
   ++eval_count_;
-  P_ = Eigen::Map<const Eigen::MatrixXd>(x, spline_.num_params(), model_.nq);  // no allocation: P_ is sized
+  P_ = params(x);  // no allocation: P_ is sized
   const double tf_now = tf(x);
   const int count = static_cast<int>(instants_.size());
 #pragma omp parallel for num_threads(c_.threads) schedule(static) if (c_.threads > 1)
@@ -713,7 +713,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     Eigen::MatrixXd& Hs = hess_state_[i];
     Hs.resize(3 * nq, 3 * nq);
     const InstantState& base = instants_[i];
-    hessian_state_gradient(i, base, tf0, sigma, lambda, dwf, c1.data(), c2.data(), c3.data(), g0.data());
+    // dw: the weights at the instant's state, kept for the (q̇, q̈) block below; dwf: at the differenced states.
+    hessian_state_gradient(i, base, tf0, sigma, lambda, dw, c1.data(), c2.data(), c3.data(), g0.data());
     st.s = base.s;
     st.w = base.w;
     st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
@@ -732,7 +733,6 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
     // The (q̇, q̈) block.
-    instant_dynamics_weights(i, base, tf0, sigma, lambda, dw);
     const auto& dd = base.data;
     J.topLeftCorner(nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
     J.bottomLeftCorner(6, nq) = dd.dwrench_dqd, J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;

@@ -83,9 +83,9 @@ class MotionProblem {
   void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values);
   int num_hessian_nonzeros() const { return n_ * (n_ + 1) / 2; }
 
-  /// Duration and parameter matrix (params × nq) of a variable vector.
+  /// Duration and parameter matrix (params × nq, a view of x) of a variable vector.
   double tf(const double* x) const { return c_.tf_free ? x[n_ - 1] : c_.tf; }
-  Eigen::MatrixXd params(const double* x) const;
+  Eigen::Map<const Eigen::MatrixXd> params(const double* x) const;
 
   /// Worst violation per family (bounds violated by how much, in the family's units), at the
   /// constraint instants and on a dense grid of `rate` Hz over [0, tf] (path families only; the
