@@ -45,8 +45,13 @@ target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
 target_compile_definitions(motopt_lib PUBLIC MOTOPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EIGEN_DONT_PARALLELIZE)
 
 file(GLOB MOTOPT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-add_executable(motopt ${MOTOPT_CLI_SOURCES})
-target_link_libraries(motopt PRIVATE motopt_lib CLI11::CLI11)
+add_executable(motopt-core ${MOTOPT_CLI_SOURCES})
+target_link_libraries(motopt-core PRIVATE motopt_lib CLI11::CLI11)
+# `motopt` is a static launcher that holds SIGINT/SIGTERM from its first instruction and execs
+# motopt-core beside it (src/cli/launcher/main.cpp): a stop is never lost in the core's start-up.
+add_executable(motopt src/cli/launcher/main.cpp)
+target_link_options(motopt PRIVATE -static)
+add_dependencies(motopt motopt-core)
 
 if(MOTOPT_BUILD_TESTS)
   enable_testing()

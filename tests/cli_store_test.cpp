@@ -219,15 +219,18 @@ TEST_F(CliStoreTest, ExportResamplesAStoredCaseAtTheRequestedRate) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
 
   const auto rows = lines_of(slurp(csv));
-  const size_t samples = static_cast<size_t>(std::ceil(r.tf * rate)) + 1;
+  // Samples at t = k/rate exactly, k = 0 … ⌊tf·rate⌋.
+  const size_t samples = static_cast<size_t>(std::floor(r.tf * rate)) + 1;
   ASSERT_EQ(rows.size(), samples + 1);  // + header
-  std::string header = "t";
-  for (const char* prefix : {"q_", "qd_", "qdd_", "u_"})
-    for (const auto& n : model.joint_names) header += "," + std::string(prefix) + n;
-  header += ",f_x,f_y,f_z,m_x,m_y,m_z,cop_x,cop_y";
+  std::string header = "t [s]";
+  for (const auto& [prefix, unit] : {std::pair{"q_", "rad"}, {"qd_", "rad/s"}, {"qdd_", "rad/s^2"}, {"u_", "N.m"}})
+    for (const auto& n : model.joint_names) header += "," + std::string(prefix) + n + " [" + unit + "]";
+  header += ",f_x [N],f_y [N],f_z [N],m_x [N.m],m_y [N.m],m_z [N.m],cop_x [m],cop_y [m]";
   EXPECT_EQ(rows[0], header);
-  EXPECT_EQ(rows[1].substr(0, 2), "0,");
-  EXPECT_NEAR(std::stod(rows.back().substr(0, rows.back().find(','))), r.tf, 1e-9);
+  for (size_t k = 0; k < samples; ++k)
+    EXPECT_NEAR(std::stod(rows[1 + k].substr(0, rows[1 + k].find(','))), static_cast<double>(k) / rate, 1e-12);
+  EXPECT_LE(std::stod(rows.back().substr(0, rows.back().find(','))), r.tf);
+  EXPECT_GT(std::stod(rows.back().substr(0, rows.back().find(','))), r.tf - 1.0 / rate);
 
   // Links: t and three coordinates per link; the support link is the world origin.
   const auto link_rows = lines_of(slurp(links));

@@ -627,13 +627,13 @@ TEST(CliRunTest, FailedCasesWaitForRetryFailed) {
   // 1. A 10 ms limit per case: the runner kills every worker.
   const RunResult timed_out = run_motopt(run + " --timeout 0.01");
   timing("run ci-two --timeout 0.01 (every case fails)", timed_out.wall);
-  ASSERT_EQ(timed_out.exit_code, 0) << timed_out.err;
+  ASSERT_EQ(timed_out.exit_code, 3) << timed_out.err;  // a case without a result
   EXPECT_TRUE(contains(timed_out.out, "solved 0, failed 2")) << timed_out.out;
   EXPECT_EQ(count(db, "SELECT count(*) FROM cases WHERE status = 'failed' AND reason LIKE '%timeout%'"), 2);
   EXPECT_EQ(count(db, "SELECT count(*) FROM results"), 0);
   // 2. Without --retry-failed they are skipped, and said to be.
   const RunResult skipped = run_motopt(run);
-  ASSERT_EQ(skipped.exit_code, 0) << skipped.err;
+  ASSERT_EQ(skipped.exit_code, 3) << skipped.err;  // the study still has cases without a result
   EXPECT_TRUE(contains(skipped.out, "solved 0, failed 0")) << skipped.out;
   EXPECT_TRUE(contains(skipped.err, "2 failed earlier (--retry-failed reruns them)")) << skipped.err;
   EXPECT_EQ(count(db, "SELECT count(*) FROM cases WHERE status = 'failed' AND attempts = 1"), 2);

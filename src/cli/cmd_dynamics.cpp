@@ -1,5 +1,8 @@
 // motopt dynamics: inverse dynamics of one state, printed as JSON.
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
 #include <fstream>
 #include <iostream>
 
@@ -18,17 +21,38 @@ struct DynamicsOptions {
   double cr = 100.0;
 };
 
-/// Reads {"q": {JOINT: rad}, "qd": {...}, "qdd": {...}}; joints left out are 0.
+// Largest |q| (rad), |q̇| (rad/s), |q̈| (rad/s²) a state may hold: far beyond any joint (a
+// continuous joint's 160 turns, 10⁴ rpm, 10⁵ g at 1 m), and with the URDF's bounds on lengths and
+// masses every torque of the RNEA stays finite.
+constexpr double kMaxAbsQ = 1e3, kMaxAbsQd = 1e3, kMaxAbsQdd = 1e6;
+
+/// Reads {"q": {JOINT: rad}, "qd": {...}, "qdd": {...}}; joints left out are 0. A key given twice
+/// (at any depth) is an error, not "the last one wins".
 void read_state(const std::string& path, const Model& model, Eigen::VectorXd& q, Eigen::VectorXd& qd,
                 Eigen::VectorXd& qdd) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a folder, not a state file");
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open state file");
   nlohmann::json doc;
+  std::vector<std::set<std::string>> keys_at_depth;
+  std::string duplicate;
+  const nlohmann::json::parser_callback_t no_duplicates = [&](int, nlohmann::json::parse_event_t event,
+                                                               nlohmann::json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    if (event == E::object_start) keys_at_depth.emplace_back();
+    if (event == E::object_end && !keys_at_depth.empty()) keys_at_depth.pop_back();
+    if (event == E::key && !keys_at_depth.empty() && !keys_at_depth.back().insert(parsed.get<std::string>()).second &&
+        duplicate.empty())
+      duplicate = parsed.get<std::string>();
+    return true;
+  };
   try {
-    doc = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+    doc = nlohmann::json::parse(in, no_duplicates);
+  } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": invalid JSON: " + e.what());
   }
+  if (!duplicate.empty()) throw InputError(path + ": key '" + duplicate + "' is given twice");
   if (!doc.is_object()) throw InputError(path + ": expected an object with keys q, qd, qdd");
   q.setZero(model.nq), qd.setZero(model.nq), qdd.setZero(model.nq);
   for (const auto& [key, value] : doc.items()) {
@@ -44,6 +68,12 @@ void read_state(const std::string& path, const Model& model, Eigen::VectorXd& q,
       }
       if (!x.is_number() || !std::isfinite(x.get<double>()))
         throw InputError(path + ": '" + key + "." + joint + "': expected a finite number");
+      const double limit = key == "q" ? kMaxAbsQ : key == "qd" ? kMaxAbsQd : kMaxAbsQdd;
+      if (std::fabs(x.get<double>()) > limit) {
+        char msg[96];
+        std::snprintf(msg, sizeof msg, "': |%s| must be at most %g, got %g", key.c_str(), limit, x.get<double>());
+        throw InputError(path + ": '" + key + "." + joint + msg);
+      }
       (*target)[k] = x.get<double>();
     }
   }
@@ -57,9 +87,13 @@ void run_dynamics(const DynamicsOptions& o) {
   dynamics::Data data(model);
   const auto friction = dynamics::JointFriction::from_model(model, o.cr);
   dynamics::rnea(model, data, friction, q, qd, qdd);
+  if (!data.tau_rigid.allFinite() || !data.tau.allFinite() || !data.base_wrench.allFinite())
+    throw InputError(o.state + " on " + o.robot + ": the torques or the base wrench are not finite numbers");
 
   nlohmann::ordered_json out;
   out["robot"] = model.name;
+  out["tau_rigid"] = nlohmann::ordered_json::object();  // {} for a robot without joints
+  out["tau"] = nlohmann::ordered_json::object();
   for (int k = 0; k < model.nq; ++k) out["tau_rigid"][model.joint_names[k]] = data.tau_rigid[k];
   for (int k = 0; k < model.nq; ++k) out["tau"][model.joint_names[k]] = data.tau[k];
   out["base_wrench"]["link"] = model.root_link;

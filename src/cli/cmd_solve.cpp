@@ -9,6 +9,7 @@
 #include "cli/commands.hpp"
 #include "cli/output.hpp"
 #include "model/errors.hpp"
+#include "model/stop_signal.hpp"
 #include "problem/case.hpp"
 #include "solver/solve.hpp"
 
@@ -21,17 +22,20 @@ struct SolveCommandOptions {
   std::string out_dir;
   double rate = 100.0;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, strict = false;
 };
 
-void run_solve(const SolveCommandOptions& o) {
-  if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw InputError("--rate: must be a positive number of Hz");
+int run_solve(const SolveCommandOptions& o) {
+  check_sample_rate(o.rate);
   problem::Case c = problem::load_case(o.case_file, o.overrides);
   if (o.threads < 0) throw InputError("--threads: must be ≥ 1");
   // One solve alone may use every core (per-instant dynamics and Hessian columns in parallel; the
   // result does not depend on the thread count).
   c.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   const Model model = solver::load_case_model(c);
+  const std::string stem = std::filesystem::path(o.case_file).stem().string();
+  const std::string dir = o.out_dir.empty() ? "results/" + stem : o.out_dir;
+  make_output_folder(dir, o.out_dir.empty() ? "the output folder" : "--out");
   solver::SolveOptions opts;
   if (!o.quiet) {
     opts.on_iteration = [](const solver::IterationLog& it) {
@@ -39,15 +43,29 @@ void run_solve(const SolveCommandOptions& o) {
                    it.restoration ? "r" : " ", it.objective, it.inf_pr, it.inf_du, it.mu, it.wall);
     };
   }
-  const solver::SolveResult r = solver::solve(c, model, opts);
+  opts.should_stop = [] { return stop_signal() != 0; };
+  solver::SolveResult r;
+  try {
+    r = solver::solve(c, model, opts);
+  } catch (const solver::SolveFailed& e) {
+    std::fprintf(stderr, "motopt: error: %s: the solve failed: %s\n", o.case_file.c_str(), e.what());
+    return kExitCaseFailed;
+  }
+  if (stop_signal()) {
+    std::fprintf(stderr, "motopt: stopped by a signal after %d iterations; nothing written\n", r.iterations);
+    return kExitStopped;
+  }
   problem::MotionProblem problem(c, model);
-  const std::string stem = std::filesystem::path(o.case_file).stem().string();
-  const std::string dir = o.out_dir.empty() ? "results/" + stem : o.out_dir;
-  std::filesystem::create_directories(dir);
   write_result_json(dir + "/result.json", c, model, r);
   write_trajectory_csv(dir + "/trajectory.csv", model, problem.sample(r.x.data(), o.rate));
   print_result_summary(std::cout, c, r);
   std::cout << "wrote " << dir << "/result.json and " << dir << "/trajectory.csv\n";
+  if (!r.optimal) {
+    std::fprintf(stderr, "motopt: %s: Ipopt ended with %s, not Optimal Solution Found%s\n", o.case_file.c_str(),
+                 r.status.c_str(), o.strict ? " (--strict: exit 4)" : "");
+    if (o.strict) return kExitNotOptimal;
+  }
+  return 0;
 }
 
 }  // namespace
@@ -58,10 +76,13 @@ void add_solve_command(CLI::App& app) {
   sub->add_option("case", o->case_file, "CASE.toml")->required();
   sub->add_option("--set", o->overrides, "override a case key: KEY=VALUE (TOML value), repeatable");
   sub->add_option("--out", o->out_dir, "output directory (default results/<case name>)");
-  sub->add_option("--rate", o->rate, "trajectory CSV sample rate, Hz")->capture_default_str();
+  sub->add_option("--rate", o->rate, "trajectory CSV sample rate, Hz (at most 10000)")->capture_default_str();
   sub->add_option("--threads", o->threads, "OpenMP threads (default: all cores; overrides solver.threads)");
   sub->add_flag("--quiet", o->quiet, "no progress line per Ipopt iteration");
-  sub->callback([o] { run_solve(*o); });
+  sub->add_flag("--strict", o->strict, "exit 4 when Ipopt ends without Optimal Solution Found");
+  sub->callback([o] {
+    if (const int code = run_solve(*o); code != 0) throw ExitCode{code};
+  });
 }
 
 }  // namespace motopt::cli

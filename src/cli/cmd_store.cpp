@@ -7,6 +7,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -218,9 +219,7 @@ nlohmann::ordered_json urdf_parents(const Model& model) {
 }
 
 /// One row per sample: t, then each link frame origin's world position (m), in model.links order.
-void write_links_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot write");
+void write_links_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s) {
   out << "t";
   for (const auto& l : model.links) out << "," << l.name << "_x," << l.name << "_y," << l.name << "_z";
   out << "\n" << std::setprecision(10);
@@ -242,8 +241,9 @@ struct ExportOptions {
 };
 
 void run_export(const ExportOptions& o) {
-  if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw InputError("--rate: must be a positive number of Hz");
+  check_sample_rate(o.rate);
   if (o.csv.empty() && o.links.empty()) throw InputError("export: give --csv FILE and/or --links FILE");
+  if (o.links == "-") throw InputError("--links -: the links CSV comes with a .parents.json beside it: give a file");
   store::Database db = store::Database::open(o.db, false);
   const store::StoredCase sc = db.find_case(o.case_key);
   const std::string name = o.db + ": case " + std::to_string(sc.id) + " (" + sc.hash.substr(0, 12) + ")";
@@ -257,18 +257,25 @@ void run_export(const ExportOptions& o) {
     throw InputError(name + ": " + std::to_string(sc.trajectory->x.size()) + " stored variables, the case has " +
                      std::to_string(problem.num_variables()));
   const std::vector<problem::TrajectorySample> samples = problem.sample(sc.trajectory->x.data(), o.rate);
-  if (!o.csv.empty()) {
-    write_trajectory_csv(o.csv, model, samples);
-    std::printf("wrote %s (%zu samples at %g Hz, tf %.4f s)\n", o.csv.c_str(), samples.size(), o.rate,
-                problem.tf(sc.trajectory->x.data()));
+  // Every output is opened before anything is written: a bad path leaves no half-done export.
+  std::optional<OutputFile> csv, links, parents;
+  if (!o.csv.empty()) csv.emplace(o.csv, "--csv");
+  if (!o.links.empty()) links.emplace(o.links, "--links"), parents.emplace(o.links + ".parents.json", "--links");
+  // With --csv -, standard output carries only the CSV; the report goes to stderr.
+  FILE* report = csv && csv->is_stdout() ? stderr : stdout;
+  if (csv) {
+    write_trajectory_csv(csv->stream(), model, samples);
+    csv->close();
+    std::fprintf(report, "wrote %s (%zu samples at %g Hz, tf %.4f s)\n", o.csv.c_str(), samples.size(), o.rate,
+                 problem.tf(sc.trajectory->x.data()));
   }
-  if (!o.links.empty()) {
-    write_links_csv(o.links, model, samples);
-    const std::string parents_path = o.links + ".parents.json";
-    std::ofstream out(parents_path);
-    if (!out) throw InputError(parents_path + ": cannot write");
-    out << urdf_parents(model).dump(1) << "\n";
-    std::printf("wrote %s (%zu links) and %s\n", o.links.c_str(), model.links.size(), parents_path.c_str());
+  if (links) {
+    write_links_csv(links->stream(), model, samples);
+    links->close();
+    parents->stream() << urdf_parents(model).dump(1) << "\n";
+    parents->close();
+    std::fprintf(report, "wrote %s (%zu links) and %s.parents.json\n", o.links.c_str(), model.links.size(),
+                 o.links.c_str());
   }
 }
 
@@ -298,10 +305,10 @@ void add_export_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("export", "Resample a stored case's optimal motion to CSV");
   sub->add_option("db", o->db, "results database (.sqlite)")->required();
   sub->add_option("case", o->case_key, "case id, or at least 6 hex digits of its hash")->required();
-  sub->add_option("--csv", o->csv, "trajectory CSV (t, q_*, qd_*, qdd_*, u_*, base wrench, CoP)");
+  sub->add_option("--csv", o->csv, "trajectory CSV (t, q_*, qd_*, qdd_*, u_* in the URDF's joint order, base wrench, CoP; units in the header); - for standard output");
   sub->add_option("--links", o->links,
                   "CSV of every link origin's world position (t, <link>_x, _y, _z), plus FILE.parents.json");
-  sub->add_option("--rate", o->rate, "sample rate, Hz")->capture_default_str();
+  sub->add_option("--rate", o->rate, "sample rate, Hz (samples at t = k/rate; at most 10000)")->capture_default_str();
   sub->callback([o] { run_export(*o); });
 }
 

@@ -14,6 +14,7 @@
 
 #include "cli/commands.hpp"
 #include "model/errors.hpp"
+#include "model/stop_signal.hpp"
 #include "store/database.hpp"
 #include "study/runner.hpp"
 #include "study/study.hpp"
@@ -77,11 +78,17 @@ class DatabaseSink : public study::ResultSink {
   std::map<std::string, std::vector<std::string>> joints_;
 };
 
+/// The integer in the first column of the first row of a count query.
+int count_rows(store::Database& db, const std::string& sql) {
+  const store::QueryTable t = db.query(sql);
+  return t.rows.empty() || !t.rows[0][0] ? 0 : std::stoi(*t.rows[0][0]);
+}
+
 struct RunCommandOptions {
   std::string study_file, db_path;
   int jobs = 0, threads = 0;  // threads 0: the cores left over by the jobs
   double timeout = 900.0;
-  bool retry_failed = false, warm_start = false, quiet = false;
+  bool retry_failed = false, warm_start = false, quiet = false, strict = false;
 };
 
 int run_run(const RunCommandOptions& o) {
@@ -162,10 +169,26 @@ int run_run(const RunCommandOptions& o) {
   std::printf("solved %d, failed %d, interrupted %d, already done %d, in %.1f s → %s\n", sum.done, sum.failed,
               sum.interrupted, skipped_done, sum.wall, db_path.c_str());
   close(lock_fd);
-  if (sum.stopped_by_signal) {
+  if (sum.stopped_by_signal || stop_signal()) {
     std::fprintf(stderr, "motopt: stopped by a signal; run the same command again to resume\n");
-    return 130;
+    return kExitStopped;
   }
+  // The study as it stands in the database, this run and earlier ones together.
+  const std::string id = std::to_string(study_id);
+  const int failed = count_rows(db, "SELECT count(*) FROM study_cases s JOIN cases c ON c.id = s.case_id "
+                                    "WHERE s.study_id = " + id + " AND c.status = 'failed'");
+  const int not_optimal = count_rows(db, "SELECT count(*) FROM study_cases s JOIN cases c ON c.id = s.case_id "
+                                         "JOIN results r ON r.case_id = c.id WHERE s.study_id = " + id +
+                                         " AND c.status = 'done' AND r.optimal = 0");
+  if (not_optimal > 0)
+    std::fprintf(stderr, "motopt: %d case(s) of the study ended without Optimal Solution Found%s\n", not_optimal,
+                 o.strict ? " (--strict: exit 4)" : "");
+  if (failed > 0) {
+    std::fprintf(stderr, "motopt: %d case(s) of the study failed (no result; their reasons: motopt query %s "
+                 "\"SELECT id, reason FROM cases WHERE status = 'failed'\")\n", failed, db_path.c_str());
+    return kExitCaseFailed;
+  }
+  if (o.strict && not_optimal > 0) return kExitNotOptimal;
   return 0;
 }
 
@@ -189,6 +212,7 @@ void add_run_command(CLI::App& app) {
   sub->add_flag("--retry-failed", o->retry_failed, "solve again the cases that failed before");
   sub->add_flag("--warm-start", o->warm_start, "start each case from its nearest finished neighbour in the grid");
   sub->add_flag("--quiet", o->quiet, "no progress line");
+  sub->add_flag("--strict", o->strict, "exit 4 when a case of the study ended without Optimal Solution Found");
   sub->callback([o] {
     if (const int code = run_run(*o); code != 0) throw ExitCode{code};
   });

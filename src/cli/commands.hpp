@@ -4,6 +4,12 @@
 
 namespace motopt::cli {
 
+/// Exit statuses (README "Errors and exit statuses"; 130 is motopt::kExitStopped).
+inline constexpr int kExitInternal = 1;    // a bug: an error that is not the input's
+inline constexpr int kExitInput = 2;       // bad input: usage, file, key, value, SQL
+inline constexpr int kExitCaseFailed = 3;  // solve/run: a case has no result (crash, timeout, error)
+inline constexpr int kExitNotOptimal = 4;  // --strict: a case ended without Ipopt's success
+
 /// Thrown by a command to end motopt with a given exit status.
 struct ExitCode {
   int code;

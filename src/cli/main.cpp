@@ -1,14 +1,49 @@
-// motopt command line: a thin layer over the library. Bad input → one line on stderr, exit 2.
+// motopt command line: a thin layer over the library. Exit statuses (README "Errors and exit
+// statuses"): 0 success, 1 internal error, 2 bad input, 3 a case failed, 4 --strict and a case
+// not solved to Ipopt's success, 130 stopped by SIGINT/SIGTERM.
+#include <signal.h>
+
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.hpp"
 #include "model/errors.hpp"
+#include "model/stop_signal.hpp"
 #include "motopt/version.hpp"
 
+namespace {
+
+// Runs before any shared library's initializer (ELF .preinit_array): SIGINT and SIGTERM are held
+// from the first moment until main has installed its handlers, then delivered to them.
+void hold_stop_signals() {
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  sigprocmask(SIG_BLOCK, &stop, nullptr);
+}
+__attribute__((section(".preinit_array"), used)) void (*const hold_stop_signals_at_start)() = hold_stop_signals;
+
+void release_stop_signals() {
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  sigprocmask(SIG_UNBLOCK, &stop, nullptr);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  // First of all: a signal from now on is a request to stop, answered with exit 130. A worker
+  // keeps the default actions: its runner stops it with SIGTERM and decides on Ctrl-C itself.
+  const bool worker = argc > 1 && std::strcmp(argv[1], "worker") == 0;
+  if (!worker) motopt::install_stop_handlers();
+  release_stop_signals();
+
   CLI::App app{"motopt — energy-optimal robot motions and parameter studies"};
   app.set_version_flag("--version", std::string(motopt::kVersion) + " (" + motopt::kGitCommit + ")");
   app.require_subcommand(1);
@@ -20,6 +55,7 @@ int main(int argc, char** argv) {
   motopt::cli::add_query_command(app);
   motopt::cli::add_show_command(app);
   motopt::cli::add_export_command(app);
+  int code = 0;
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -27,16 +63,27 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const motopt::cli::ExitCode& e) {
-    return e.code;
+    code = e.code;
   } catch (const CLI::ParseError& e) {
+    // No subcommand, or an unknown one: the user needs the list of commands.
+    if (app.get_subcommands().empty()) {
+      const bool unknown = argc > 1 && argv[1][0] != '-';
+      std::cerr << "motopt: error: " << (unknown ? "unknown command '" + std::string(argv[1]) + "'" : e.what())
+                << "\n\n" << app.help();
+      return motopt::cli::kExitInput;
+    }
     std::cerr << "motopt: error: " << e.what() << "\n";
-    return 2;
+    return motopt::cli::kExitInput;
   } catch (const motopt::InputError& e) {
     std::cerr << "motopt: error: " << e.what() << "\n";
-    return 2;
+    code = motopt::cli::kExitInput;
   } catch (const std::exception& e) {
     std::cerr << "motopt: internal error: " << e.what() << "\n";
-    return 1;
+    code = motopt::cli::kExitInternal;
   }
-  return 0;
+  if (const int sig = motopt::stop_signal(); sig != 0 && code != motopt::kExitStopped && !worker) {
+    std::cerr << "motopt: stopped by signal " << sig << " (" << strsignal(sig) << ")\n";
+    return motopt::kExitStopped;
+  }
+  return code;
 }

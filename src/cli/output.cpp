@@ -1,7 +1,12 @@
 #include "cli/output.hpp"
 
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iomanip>
 #include <sstream>
 
@@ -10,6 +15,41 @@
 
 namespace motopt::cli {
 
+void check_sample_rate(double rate) {
+  if (!(rate > 0.0 && rate <= problem::kMaxSampleRateHz)) {
+    char got[64];
+    std::snprintf(got, sizeof got, "%g", rate);
+    throw InputError("--rate: must be a number of Hz in (0, " + std::to_string(static_cast<int>(problem::kMaxSampleRateHz)) +
+                     "], got " + got);
+  }
+}
+
+void make_output_folder(const std::string& dir, const std::string& what) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(what + " " + dir + ": cannot create the folder: " + ec.message());
+  if (!std::filesystem::is_directory(dir, ec)) throw InputError(what + " " + dir + ": not a folder");
+}
+
+OutputFile::OutputFile(const std::string& path, const std::string& what)
+    : path_(path), what_(what.empty() ? "" : what + " ") {
+  if (path == "-") {
+    os_ = &std::cout;
+    return;
+  }
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(what_ + path + ": is a folder, not a file");
+  file_ = std::make_unique<std::ofstream>(path, std::ios::binary);
+  if (!*file_) throw InputError(what_ + path + ": cannot write (" + std::strerror(errno) + ")");
+  os_ = file_.get();
+}
+
+void OutputFile::close() {
+  os_->flush();
+  if (file_) file_->close();
+  if (!*os_ || (file_ && file_->fail())) throw InputError(what_ + path_ + ": writing failed");
+}
+
 void write_result_json(const std::string& path, const problem::Case& c, const Model& model, const solver::SolveResult& r) {
   nlohmann::ordered_json j;
   j["case_file"] = c.file;
@@ -17,26 +57,39 @@ void write_result_json(const std::string& path, const problem::Case& c, const Mo
   toml_text << c.resolved;
   j["case"] = toml_text.str();
   j["result"] = solver::result_to_json(r, model);
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot write");
-  out << j.dump(1) << "\n";
+  OutputFile out(path, "");
+  out.stream() << j.dump(1) << "\n";
+  out.close();
 }
 
-void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot write");
-  out << "t";
-  for (const char* prefix : {"q_", "qd_", "qdd_", "u_"})
-    for (const auto& n : model.joint_names) out << "," << prefix << n;
-  out << ",f_x,f_y,f_z,m_x,m_y,m_z,cop_x,cop_y\n";
+void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s) {
+  std::vector<int> order(model.nq);
+  for (int k = 0; k < model.nq; ++k) order[k] = k;
+  out << "t [s]";
+  for (const auto& [prefix, unit] : {std::pair{"q_", "rad"}, {"qd_", "rad/s"}, {"qdd_", "rad/s^2"}, {"u_", "N.m"}})
+    for (int k : order) out << "," << prefix << model.joint_names[k] << " [" << unit << "]";
+  out << ",f_x [N],f_y [N],f_z [N],m_x [N.m],m_y [N.m],m_z [N.m],cop_x [m],cop_y [m]\n";
   out << std::setprecision(10);
+  auto cop = [&out](double v) {
+    out << ",";
+    if (std::isfinite(v)) out << v;
+  };
   for (const auto& r : s) {
     out << r.t;
     for (const Eigen::VectorXd* v : {&r.q, &r.qd, &r.qdd, &r.u})
-      for (int k = 0; k < v->size(); ++k) out << "," << (*v)[k];
+      for (int k : order) out << "," << (*v)[k];
     out << "," << r.base_wrench[3] << "," << r.base_wrench[4] << "," << r.base_wrench[5] << "," << r.base_wrench[0]
-        << "," << r.base_wrench[1] << "," << r.base_wrench[2] << "," << r.cop_x << "," << r.cop_y << "\n";
+        << "," << r.base_wrench[1] << "," << r.base_wrench[2];
+    cop(r.cop_x);
+    cop(r.cop_y);
+    out << "\n";
   }
+}
+
+void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s) {
+  OutputFile out(path, "");
+  write_trajectory_csv(out.stream(), model, s);
+  out.close();
 }
 
 void print_result_summary(std::ostream& os, const problem::Case& c, const solver::SolveResult& r) {

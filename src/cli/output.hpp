@@ -1,5 +1,7 @@
 #pragma once
-// Files and tables the CLI writes for a solved case.
+// Files and tables the CLI writes for a solved case, and the checks on where they go.
+#include <fstream>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -10,8 +12,34 @@
 
 namespace motopt::cli {
 
+/// A sample rate from the command line: a number of Hz in (0, problem::kMaxSampleRateHz].
+/// Throws InputError naming --rate.
+void check_sample_rate(double rate);
+
+/// Creates the folder `dir` and its parents. Throws InputError naming `what` (e.g. "--out") and
+/// the folder when it cannot (a parent is a file, no permission).
+void make_output_folder(const std::string& dir, const std::string& what);
+
+/// A file opened for writing, or standard output for "-". Throws InputError naming the path (and
+/// `what`, the option it came from) when it cannot be opened; close() reports a failed write.
+class OutputFile {
+ public:
+  OutputFile(const std::string& path, const std::string& what);
+  std::ostream& stream() { return *os_; }
+  /// Flushes; throws InputError when anything could not be written (a full disk, a closed pipe).
+  void close();
+  bool is_stdout() const { return !file_; }
+
+ private:
+  std::string path_, what_;
+  std::unique_ptr<std::ofstream> file_;
+  std::ostream* os_ = nullptr;
+};
+
 void write_result_json(const std::string& path, const problem::Case& c, const Model& model, const solver::SolveResult& r);
-/// One row per sample: t, q_*, qd_*, qdd_*, u_*, f_x f_y f_z m_x m_y m_z, cop_x cop_y.
+/// One row per sample: t, q_*, qd_*, qdd_*, u_* (joints in the URDF's order), the base wrench
+/// f_x f_y f_z m_x m_y m_z, cop_x cop_y (empty where f_z = 0); units in the header, e.g. "q_J [rad]".
+void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void print_result_summary(std::ostream& os, const problem::Case& c, const solver::SolveResult& r);
 

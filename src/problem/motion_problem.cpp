@@ -845,18 +845,21 @@ MotionProblem::Violations MotionProblem::violations(const double* x, double rate
 std::vector<TrajectorySample> MotionProblem::sample(const double* x, double rate) const {
   const double tf_now = tf(x);
   const Eigen::MatrixXd P = params(x);
-  const int samples = std::max(2, static_cast<int>(std::ceil(tf_now * rate)) + 1);
+  if (!(rate > 0.0 && rate <= kMaxSampleRateHz))
+    throw std::invalid_argument("MotionProblem::sample: rate outside (0, kMaxSampleRateHz]");
+  // t_i = i / rate exactly, i = 0 … ⌊tf·rate⌋ (the tolerance keeps t = tf when tf·rate is whole).
+  const int samples = static_cast<int>(std::floor(tf_now * rate * (1.0 + 1e-12))) + 1;
   InstantState st(model_);
   std::vector<TrajectorySample> out;
   out.reserve(samples);
   for (int i = 0; i < samples; ++i) {
-    st.s = static_cast<double>(i) / (samples - 1);
+    st.s = std::min(1.0, static_cast<double>(i) / rate / tf_now);
     st.w = spline_.weights(st.s);
     set_state(st, P, tf_now);
     compute(st, false);
     const Vector6& W = st.data.base_wrench;
     const double fz = W[5];
-    TrajectorySample s{st.s * tf_now, st.q, st.qd, st.qdd, st.data.tau, W, 0.0, 0.0};
+    TrajectorySample s{static_cast<double>(i) / rate, st.q, st.qd, st.qdd, st.data.tau, W, 0.0, 0.0};
     s.cop_x = fz != 0.0 ? -(W[1] + c_.z_surf * W[3]) / fz : std::numeric_limits<double>::quiet_NaN();
     s.cop_y = fz != 0.0 ? (W[0] - c_.z_surf * W[4]) / fz : std::numeric_limits<double>::quiet_NaN();
     out.push_back(std::move(s));

@@ -17,6 +17,10 @@
 
 namespace motopt::problem {
 
+/// Highest rate a motion is sampled at (solve --rate, export --rate): ten times a humanoid's
+/// 1 kHz control loop, and it bounds the samples of a motion at 10⁴ per second of tf.
+inline constexpr double kMaxSampleRateHz = 10000.0;
+
 /// Constraint families, in the order rows are laid out. Units of a family's rows (and of its
 /// reported violations) in brackets.
 enum class Family {
@@ -97,7 +101,8 @@ class MotionProblem {
   };
   Violations violations(const double* x, double rate);
 
-  /// The motion sampled at `rate` Hz (both ends included).
+  /// The motion sampled at exactly `rate` Hz: t = i/rate for i = 0 … ⌊tf·rate⌋ (the last sample
+  /// is within 1/rate of tf). `rate` in (0, kMaxSampleRateHz]; callers validate it.
   std::vector<TrajectorySample> sample(const double* x, double rate) const;
 
   /// Seconds spent in evaluations (objective, constraints and their derivatives) since construction.

@@ -107,7 +107,7 @@ bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index
                   seconds_since_start()};
   result_.log.push_back(it);
   if (options_.on_iteration) options_.on_iteration(it);
-  return true;
+  return !(options_.should_stop && options_.should_stop());
 }
 
 void IpoptAdapter::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,

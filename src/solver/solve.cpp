@@ -1,5 +1,6 @@
 #include "solver/solve.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -148,11 +149,15 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
                        result, t0);
     const bool phase1_done = status == Ipopt::Solve_Succeeded;
     const bool have_iterate = static_cast<int>(result.x.size()) == result.n;
-    if (!phase1_done && have_iterate && result.iterations < c.max_iter) {
+    const bool stop = status == Ipopt::User_Requested_Stop;
+    if (!phase1_done && !stop && have_iterate && result.iterations < c.max_iter) {
       WarmStart ws{result.x, result.z_L, result.z_U, result.lambda};
       status = run_ipopt(c, problem, true, c.max_iter - result.iterations, c.tol, ws, options, result, t0);
     }
   }
+  // Ipopt's error statuses (−10 and below) leave no usable iterate.
+  if (static_cast<int>(status) <= static_cast<int>(Ipopt::Not_Enough_Degrees_Of_Freedom))
+    throw SolveFailed(std::string("Ipopt ended with ") + status_name(status));
   result.status = status_name(status);
   result.status_code = static_cast<int>(status);
   result.optimal = status == Ipopt::Solve_Succeeded;
@@ -170,6 +175,10 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   result.tf = problem.tf(result.x.data());
   result.energy = problem.energy(result.x.data());
   result.violations = problem.violations(result.x.data(), c.dense_check_rate);
+  const bool finite_x = std::all_of(result.x.begin(), result.x.end(), [](double v) { return std::isfinite(v); });
+  if (!finite_x || !std::isfinite(result.objective) || !std::isfinite(result.tf) ||
+      !(std::isfinite(result.energy) || !model.has_actuators))
+    throw SolveFailed("the solution is not finite (status " + result.status + ")");
   return result;
 }
 

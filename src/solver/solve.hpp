@@ -2,6 +2,7 @@
 // One case → one Ipopt solve (limited-memory BFGS, exact sparse Jacobian) → a result.
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,16 @@ struct WarmStart {
 
 struct SolveOptions {
   std::function<void(const IterationLog&)> on_iteration;  // progress, called from the solve
+  /// Polled once per iteration; true ends the solve with status User_Requested_Stop.
+  std::function<bool()> should_stop;
   std::optional<WarmStart> warm_start;
+};
+
+/// A solve that gives no result: Ipopt ended with one of its error statuses (invalid number,
+/// exception, problem definition, memory), or the solution it returned is not finite.
+class SolveFailed : public std::runtime_error {
+ public:
+  explicit SolveFailed(const std::string& what) : std::runtime_error(what) {}
 };
 
 struct SolveResult {
@@ -48,7 +58,9 @@ struct SolveResult {
 /// Loads the case's robot rooted at its support link.
 Model load_case_model(const problem::Case& c);
 
-/// Solves one case. Throws InputError on an invalid Ipopt option or case.
+/// Solves one case. A result that is not Ipopt's success (iteration limit, restoration failure, a
+/// stop asked by should_stop, …) is returned with its status. Throws InputError on an invalid
+/// Ipopt option or case, SolveFailed when there is no usable result.
 SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions& options = {});
 
 }  // namespace motopt::solver

@@ -23,6 +23,7 @@
 
 #include "model/clock.hpp"
 #include "model/errors.hpp"
+#include "model/stop_signal.hpp"
 #include "solver/result_json.hpp"
 
 namespace motopt::study {
@@ -31,9 +32,6 @@ namespace {
 constexpr const char* kResultMarker = "MOTOPT-RESULT ";
 // A worker asked to stop (SIGTERM) gets this long before SIGKILL.
 constexpr double kTermGraceSeconds = 2.0;
-
-volatile sig_atomic_t g_stop_signal = 0;
-void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 struct Worker {
   pid_t pid = -1;
@@ -123,14 +121,9 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
   RunSummary summary;
   const double t0 = steady_seconds();
   std::set<std::string> finished(finished_hashes.begin(), finished_hashes.end());
-  g_stop_signal = 0;
-  struct sigaction sa {}, old_int{}, old_term{}, old_pipe{};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: poll() returns EINTR
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  struct sigaction ign {};
+  // A signal that arrived before (while the study was loaded) is kept: nothing is launched then.
+  install_stop_handlers();
+  struct sigaction old_pipe {}, ign {};
   ign.sa_handler = SIG_IGN;
   sigaction(SIGPIPE, &ign, &old_pipe);
 
@@ -215,8 +208,8 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
     }
   };
 
-  while (!g_stop_signal && (next < todo.size() || !running.empty())) {
-    while (!g_stop_signal && next < todo.size() && static_cast<int>(running.size()) < o.jobs) launch(todo[next++]);
+  while (!stop_signal() && (next < todo.size() || !running.empty())) {
+    while (!stop_signal() && next < todo.size() && static_cast<int>(running.size()) < o.jobs) launch(todo[next++]);
     progress(false);
 
     std::vector<pollfd> fds;
@@ -259,7 +252,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
     }
   }
 
-  if (g_stop_signal) {
+  if (stop_signal()) {
     summary.stopped_by_signal = true;
     for (auto& w : running) kill(w.pid, SIGTERM);
     const double deadline = steady_seconds() + kTermGraceSeconds;
@@ -269,7 +262,14 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
         if (steady_seconds() > deadline) { kill(w.pid, SIGKILL); waitpid(w.pid, &status, 0); break; }
         usleep(20000);
       }
+      // A worker that had already sent its result keeps it: a finished solve is never lost.
+      drain(w.out_fd, w.out);
+      drain(w.err_fd, w.err);
       for (int fd : {w.in_fd, w.out_fd, w.err_fd}) if (fd >= 0) close(fd);
+      if (w.out.find(kResultMarker) != std::string::npos && w.out.find('\n', w.out.find(kResultMarker)) != std::string::npos) {
+        finish(w, status);
+        continue;
+      }
       sink.interrupted(study.cases[w.case_index]);
       ++summary.interrupted;
     }
@@ -277,8 +277,6 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
   }
   if (summary.stopped_by_signal || todo.empty()) progress(true);
   if (o.progress && tty) std::fprintf(stderr, "\n");
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
   sigaction(SIGPIPE, &old_pipe, nullptr);
   summary.wall = steady_seconds() - t0;
   return summary;
