@@ -11,7 +11,13 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "cli_util.hpp"
 #include "model/errors.hpp"
+#include "model/limits.hpp"
 #include "model/model.hpp"
 #include "test_util.hpp"
 
@@ -226,7 +232,7 @@ TEST(ModelLoaderErrors, MalformedXmlNamesTheFile) {
   const std::string file = data_path("malformed_xml.urdf");
   const std::string msg = input_error_message([&] { load_model(file); });
   EXPECT_TRUE(contains(msg, file));
-  EXPECT_TRUE(contains(msg, "invalid URDF"));
+  EXPECT_TRUE(contains(msg, "not well-formed XML"));
 }
 
 TEST(ModelLoaderErrors, PrismaticJointNamesTheFileAndTheJoint) {
@@ -250,10 +256,6 @@ TEST(ModelLoaderErrors, NanInJointOriginNamesTheFileAndTheValue) {
   EXPECT_TRUE(contains(msg, "nan"));
 }
 
-// Fails today: urdfdom logs "Unable to parse component [nan] ..." and then "Malformed parent origin
-// element for joint [shoulder]", and the loader keeps only the first console_bridge error
-// (src/model/urdf_loader.cpp, CaptureHandler::log), so the joint's name is lost. Enable once the
-// loader reports the joint.
 TEST(ModelLoaderErrors, NanInJointOriginNamesTheJoint) {
   const std::string msg = input_error_message([&] { load_model(data_path("nan_origin.urdf")); });
   EXPECT_TRUE(contains(msg, "shoulder"));
@@ -263,8 +265,8 @@ TEST(ModelLoaderErrors, NegativeMassNamesTheFileAndTheLink) {
   const std::string file = data_path("negative_mass.urdf");
   const std::string msg = input_error_message([&] { load_model(file); });
   EXPECT_TRUE(contains(msg, file));
-  EXPECT_TRUE(contains(msg, "'arm'"));
-  EXPECT_TRUE(contains(msg, "negative mass"));
+  EXPECT_TRUE(contains(msg, "link 'arm' inertial/mass"));
+  EXPECT_TRUE(contains(msg, "\"-1\""));
 }
 
 TEST(ModelLoaderErrors, SidecarUnknownKeyNamesTheSidecarAndTheKey) {
@@ -297,6 +299,366 @@ TEST(ModelLoaderErrors, MissingExplicitSidecarNamesTheSidecar) {
   const std::string msg =
       input_error_message([&] { load_model(test::robot_path("planar2.urdf"), std::nullopt, sidecar); });
   EXPECT_TRUE(contains(msg, sidecar));
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Strict URDF reading (urdf_check.cpp): every number, the tree, the file itself.
+
+/// A fresh directory for the URDFs a test writes, removed at the end of the test.
+class UrdfStrict : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("motopt_urdf_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) const {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+  }
+
+  std::filesystem::path dir_;
+};
+
+// One revolute joint, every numeric element once; the cases below replace one piece of it.
+const std::string kValidUrdf = R"(<?xml version="1.0"?>
+<robot name="t">
+  <material name="grey"><color rgba="0.5 0.5 0.5 1"/></material>
+  <link name="base"/>
+  <joint name="hip" type="revolute">
+    <parent link="base"/><child link="thigh"/>
+    <origin xyz="0 0 0.5" rpy="0 0 0.1"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="10" velocity="5"/>
+    <dynamics damping="0.1" friction="0.2"/>
+  </joint>
+  <link name="thigh">
+    <inertial>
+      <origin xyz="0 0 -0.1" rpy="0.2 0 0"/>
+      <mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.015"/>
+    </inertial>
+    <visual><origin xyz="0 0 -0.1"/><geometry><box size="0.1 0.1 0.3"/></geometry></visual>
+    <collision><geometry><cylinder radius="0.05" length="0.3"/></geometry></collision>
+  </link>
+</robot>
+)";
+
+struct Edit {
+  std::string from, to;                 // the first `from` in kValidUrdf becomes `to`
+  std::vector<std::string> expected;    // substrings of the error besides the file name
+};
+
+std::string edited(const Edit& e) {
+  std::string s = kValidUrdf;
+  const size_t at = s.find(e.from);
+  EXPECT_NE(at, std::string::npos) << e.from;
+  if (at != std::string::npos) s.replace(at, e.from.size(), e.to);
+  return s;
+}
+
+TEST_F(UrdfStrict, ValidFixtureLoads) {
+  const Model model = load_model(write("valid.urdf", kValidUrdf));
+  EXPECT_EQ(model.nq, 1);
+  EXPECT_NEAR(model.total_mass(), 1.0, kMassTol);
+}
+
+TEST_F(UrdfStrict, EveryBadNumberNamesTheFileTheElementAndTheAttribute) {
+  const std::string inertia = "link 'thigh' inertial/inertia";
+  const std::string origin = "joint 'hip' origin";
+  const std::string limit = "joint 'hip' limit";
+  const std::vector<Edit> edits = {
+      {"iyy=\"0.02\"", "iyy=\"nan\"", {inertia, "'iyy'", "\"nan\"", "not a finite number"}},
+      {"iyy=\"0.02\"", "iyy=\"inf\"", {inertia, "'iyy'", "not a finite number"}},
+      {"iyy=\"0.02\"", "iyy=\"-infinity\"", {inertia, "'iyy'", "not a finite number"}},
+      {"iyy=\"0.02\"", "iyy=\"\"", {inertia, "'iyy'", "empty"}},
+      {"iyy=\"0.02\"", "iyy=\"0.02abc\"", {inertia, "'iyy'", "not a number"}},
+      {"iyy=\"0.02\"", "iyy=\"abc\"", {inertia, "'iyy'", "not a number"}},
+      {"iyy=\"0.02\"", "iyy=\"0.02 0.02\"", {inertia, "'iyy'", "expected 1 number"}},
+      {"iyy=\"0.02\"", "iyy=\"0x1p-6\"", {inertia, "'iyy'", "not a number"}},
+      {"iyy=\"0.02\" ", "", {inertia, "missing attribute 'iyy'"}},
+      {"ixz=\"0\"", "ixz=\"1e400\"", {inertia, "'ixz'", "range of a double"}},
+      {"<mass value=\"1\"/>", "<mass value=\"NaN\"/>", {"link 'thigh' inertial/mass", "'value'"}},
+      {"<mass value=\"1\"/>", "<mass/>", {"link 'thigh' inertial/mass", "'value'"}},
+      {"<mass value=\"1\"/>", "", {"link 'thigh' inertial", "<mass>"}},
+      {"xyz=\"0 0 -0.1\" rpy", "xyz=\"0 0 nan\" rpy", {"link 'thigh' inertial/origin", "'xyz'"}},
+      {"rpy=\"0.2 0 0\"", "rpy=\"0.2 0\"", {"link 'thigh' inertial/origin", "'rpy'", "expected 3 numbers, got 2"}},
+      {"xyz=\"0 0 0.5\"", "xyz=\"0 nan 0\"", {origin, "'xyz'"}},
+      {"xyz=\"0 0 0.5\"", "xyz=\"0 0\"", {origin, "'xyz'", "expected 3 numbers"}},
+      {"xyz=\"0 0 0.5\"", "xyz=\"0 0 0.5 1\"", {origin, "'xyz'", "expected 3 numbers"}},
+      {"xyz=\"0 0 0.5\"", "xyz=\"0,0,0.5\"", {origin, "'xyz'"}},
+      {"rpy=\"0 0 0.1\"", "rpy=\"0 0 1.0abc\"", {origin, "'rpy'", "not a number"}},
+      {"<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 inf 0\"/>", {"joint 'hip' axis", "'xyz'"}},
+      {"<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 1\"/>", {"joint 'hip' axis", "'xyz'"}},
+      {"lower=\"-1\"", "lower=\"nan\"", {limit, "'lower'"}},
+      {"lower=\"-1\" ", "", {limit, "missing attribute 'lower'"}},
+      {"upper=\"1\"", "upper=\"1x\"", {limit, "'upper'"}},
+      {"effort=\"10\"", "effort=\"inf\"", {limit, "'effort'"}},
+      {"effort=\"10\"", "effort=\"0\"", {limit, "'effort'", "not in (0, "}},
+      {"velocity=\"5\"", "velocity=\"-5\"", {limit, "'velocity'"}},
+      {"velocity=\"5\"", "velocity=\"\"", {limit, "'velocity'", "empty"}},
+      {"damping=\"0.1\"", "damping=\"nan\"", {"joint 'hip' dynamics", "'damping'"}},
+      {"friction=\"0.2\"", "friction=\"-0.2\"", {"joint 'hip' dynamics", "'friction'"}},
+      {"<box size=\"0.1 0.1 0.3\"/>", "<box size=\"0.1 0.1\"/>", {"link 'thigh' visual/geometry/box", "'size'"}},
+      {"xyz=\"0 0 -0.1\"/>", "xyz=\"0 0 inf\"/>", {"link 'thigh' visual/origin", "'xyz'"}},
+      {"radius=\"0.05\"", "radius=\"nan\"", {"link 'thigh' collision/geometry/cylinder", "'radius'"}},
+      {"rgba=\"0.5 0.5 0.5 1\"", "rgba=\"0.5 0.5 nan 1\"", {"material 'grey'/color", "'rgba'"}},
+      // urdfdom reads only the first of repeated elements: a second one is an error.
+      {"<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 1 0\"/><axis xyz=\"1 0 0\"/>", {"joint 'hip'", "second <axis>"}},
+      {"<mass value=\"1\"/>", "<mass value=\"1\"/><mass value=\"2\"/>", {"link 'thigh' inertial", "second <mass>"}},
+  };
+  for (size_t i = 0; i < edits.size(); ++i) {
+    const Edit& e = edits[i];
+    SCOPED_TRACE(e.from + " -> " + e.to);
+    const std::string file = write("bad_number_" + std::to_string(i) + ".urdf", edited(e));
+    const std::string msg = input_error_message([&] { load_model(file); });
+    EXPECT_TRUE(contains(msg, file + ":")) << "file and line";
+    for (const auto& part : e.expected) EXPECT_TRUE(contains(msg, part));
+  }
+}
+
+TEST_F(UrdfStrict, UnphysicalInertiaNamesTheLink) {
+  const std::string inertia = R"(<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.015"/>)";
+  const std::vector<Edit> edits = {
+      // Eigenvalues −1, 3, 1: not positive semi-definite.
+      {inertia, R"(<inertia ixx="1" ixy="2" ixz="0" iyy="1" iyz="0" izz="1"/>)", {"not positive semi-definite"}},
+      // Principal moments 0.01, 0.01, 0.03: 0.01 + 0.01 < 0.03.
+      {inertia, R"(<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.03"/>)", {"triangle inequality"}},
+      // The same moments rotated 45° about z (not diagonal).
+      {inertia, R"(<inertia ixx="0.02" ixy="0.01" ixz="0" iyy="0.02" iyz="0" izz="0.01"/>)", {"triangle inequality"}},
+      {"<mass value=\"1\"/>", "<mass value=\"0\"/>", {"massless"}},
+      {"<mass value=\"1\"/>", "<mass value=\"-1e-9\"/>", {"'value'"}},
+  };
+  for (size_t i = 0; i < edits.size(); ++i) {
+    SCOPED_TRACE(edits[i].to);
+    const std::string file = write("inertia_" + std::to_string(i) + ".urdf", edited(edits[i]));
+    const std::string msg = input_error_message([&] { load_model(file); });
+    EXPECT_TRUE(contains(msg, file));
+    EXPECT_TRUE(contains(msg, "link 'thigh'"));
+    for (const auto& part : edits[i].expected) EXPECT_TRUE(contains(msg, part));
+  }
+  // A massless link with zero inertia and a point mass (zero inertia, mass > 0) are valid, and so is
+  // the equality case λ1 + λ2 = λ3 of a thin plate.
+  for (const std::string& ok :
+       {std::string(R"(<mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>)"),
+        std::string(R"(<mass value="2"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>)"),
+        std::string(R"(<mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/>)")}) {
+    std::string s = kValidUrdf;
+    const size_t a = s.find("<mass"), b = s.find("/>", s.find("<inertia ")) + 2;
+    s.replace(a, b - a, ok);
+    EXPECT_NO_THROW(load_model(write("inertia_ok.urdf", s))) << ok;
+  }
+}
+
+TEST_F(UrdfStrict, MagnitudesBeyondTheDocumentedLimitsAreRefused) {
+  const std::vector<Edit> edits = {
+      {"xyz=\"0 0 0.5\"", "xyz=\"1e200 0 0\"", {"joint 'hip' origin", "'xyz'", "1000 m"}},
+      {"xyz=\"0 0 0.5\"", "xyz=\"0 0 1000.5\"", {"joint 'hip' origin", "'xyz'"}},
+      {"xyz=\"0 0 -0.1\" rpy", "xyz=\"0 0 -2e3\" rpy", {"link 'thigh' inertial/origin", "'xyz'"}},
+      {"rpy=\"0 0 0.1\"", "rpy=\"0 0 1e5\"", {"joint 'hip' origin", "'rpy'"}},
+      {"<mass value=\"1\"/>", "<mass value=\"1e6\"/>", {"link 'thigh' inertial/mass", "kg"}},
+      {"izz=\"0.015\"", "izz=\"1e9\"", {"link 'thigh' inertial/inertia", "'izz'"}},
+      {"<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 1e200 0\"/>", {"joint 'hip' axis"}},
+      {"lower=\"-1\"", "lower=\"-1e300\"", {"joint 'hip' limit", "'lower'"}},
+      {"effort=\"10\"", "effort=\"1e300\"", {"joint 'hip' limit", "'effort'"}},
+      {"velocity=\"5\"", "velocity=\"1e300\"", {"joint 'hip' limit", "'velocity'"}},
+      {"friction=\"0.2\"", "friction=\"1e300\"", {"joint 'hip' dynamics", "'friction'"}},
+  };
+  for (size_t i = 0; i < edits.size(); ++i) {
+    SCOPED_TRACE(edits[i].to);
+    const std::string file = write("big_" + std::to_string(i) + ".urdf", edited(edits[i]));
+    const std::string msg = input_error_message([&] { load_model(file); });
+    EXPECT_TRUE(contains(msg, file));
+    for (const auto& part : edits[i].expected) EXPECT_TRUE(contains(msg, part));
+  }
+  // At the bounds: loads.
+  Edit at{"xyz=\"0 0 0.5\"", "xyz=\"0 0 1000\"", {}};
+  EXPECT_NO_THROW(load_model(write("at_bound.urdf", edited(at))));
+}
+
+/// A robot of the given links (bare) and joints "name:type:parent:child".
+std::string robot_text(const std::vector<std::string>& links, const std::vector<std::string>& joints) {
+  std::string s = "<robot name=\"topo\">\n";
+  for (const auto& l : links) s += "  <link name=\"" + l + "\"/>\n";
+  for (const auto& j : joints) {
+    std::vector<std::string> f;
+    std::stringstream ss(j);
+    for (std::string x; std::getline(ss, x, ':');) f.push_back(x);
+    s += "  <joint name=\"" + f[0] + "\" type=\"" + f[1] + "\"><parent link=\"" + f[2] + "\"/><child link=\"" + f[3] +
+         "\"/>" + (f[1] == "revolute" ? "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>" : "") +
+         "</joint>\n";
+  }
+  return s + "</robot>\n";
+}
+
+TEST_F(UrdfStrict, NonTreeTopologyIsRefusedNamingTheLinkOrJoint) {
+  struct Topo {
+    std::string label;
+    std::string text;
+    std::vector<std::string> expected;
+  };
+  const std::vector<Topo> cases = {
+      {"two parents", robot_text({"base", "a", "b"}, {"j1:revolute:base:a", "j2:revolute:base:b", "j3:revolute:b:a"}),
+       {"joint 'j3'", "link 'a'", "'j1'"}},
+      {"loop off the root", robot_text({"base", "a", "b"}, {"j1:continuous:a:b", "j2:continuous:b:a"}),
+       {"kinematic loop", "link '"}},
+      {"loop without root", robot_text({"a", "b", "c"}, {"j1:fixed:a:b", "j2:fixed:b:c", "j3:fixed:c:a"}),
+       {"kinematic loop"}},
+      {"self loop", robot_text({"base", "a"}, {"j1:fixed:base:a", "j2:fixed:a:a"}), {"joint 'j2'", "link 'a'"}},
+      {"missing parent", robot_text({"base", "a"}, {"j1:fixed:nowhere:a"}), {"joint 'j1'", "parent link 'nowhere'"}},
+      {"missing child", robot_text({"base"}, {"j1:fixed:base:ghost"}), {"joint 'j1'", "child link 'ghost'"}},
+      {"duplicate link", robot_text({"base", "a", "a"}, {"j1:fixed:base:a"}), {"link 'a'", "duplicate"}},
+      {"duplicate joint", robot_text({"base", "a", "b"}, {"j1:fixed:base:a", "j1:fixed:base:b"}),
+       {"joint 'j1'", "duplicate"}},
+      {"two roots", robot_text({"base", "a", "island"}, {"j1:fixed:base:a"}), {"link 'island'", "root", "'base'"}},
+      {"no links", robot_text({}, {}), {"no <link>"}},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    SCOPED_TRACE(cases[i].label);
+    const std::string file = write("topo_" + std::to_string(i) + ".urdf", cases[i].text);
+    const std::string msg = input_error_message([&] { load_model(file); });
+    EXPECT_TRUE(contains(msg, file));
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line";
+    for (const auto& part : cases[i].expected) EXPECT_TRUE(contains(msg, part));
+  }
+}
+
+/// A serial chain base → l1 → … → ln of revolute joints j1 … jn.
+std::string chain_text(int n) {
+  std::string s = "<robot name=\"chain\">\n<link name=\"l0\"/>\n";
+  for (int k = 1; k <= n; ++k) {
+    const std::string l = "l" + std::to_string(k);
+    s += "<link name=\"" + l + "\"><inertial><mass value=\"0.1\"/><inertia ixx=\"1e-4\" ixy=\"0\" ixz=\"0\" "
+         "iyy=\"1e-4\" iyz=\"0\" izz=\"1e-4\"/></inertial></link>\n<joint name=\"j" + std::to_string(k) +
+         "\" type=\"continuous\"><parent link=\"l" + std::to_string(k - 1) + "\"/><child link=\"" + l +
+         "\"/><origin xyz=\"0 0 0.01\"/><axis xyz=\"0 1 0\"/></joint>\n";
+  }
+  return s + "</robot>\n";
+}
+
+TEST_F(UrdfStrict, DeepChainIsRefusedBeforeAnythingRecursesAndTheLimitItselfLoads) {
+  // 100,000 joints (27 MB): refused by its size; it died with SIGSEGV in the loader's recursion.
+  const std::string deep = write("deep.urdf", chain_text(100000));
+  EXPECT_TRUE(contains(input_error_message([&] { load_model(deep); }), deep));
+  test::expect_one_line_error(
+      test::run_motopt("dynamics --robot " + test::shell_quote(deep) + " --state tests/data/hrp2_half_sitting_state.json"),
+      "(robots/README.md, limits)");
+  // 5,000 joints, within the byte limit: refused by the link count.
+  const std::string long_chain = write("long.urdf", chain_text(5000));
+  ASSERT_LT(test::slurp(long_chain).size(), static_cast<size_t>(kMaxUrdfBytes));
+  const std::string msg = input_error_message([&] { load_model(long_chain); });
+  EXPECT_TRUE(contains(msg, long_chain));
+  EXPECT_TRUE(contains(msg, "more than " + std::to_string(kMaxLinks) + " links"));
+  const Model at_limit = load_model(write("at_limit.urdf", chain_text(kMaxLinks - 1)));
+  EXPECT_EQ(at_limit.nq, kMaxLinks - 1);
+  EXPECT_EQ(static_cast<int>(at_limit.support.back().size()), kMaxLinks - 1);
+}
+
+TEST_F(UrdfStrict, UnusableFilesGiveOneLineNamingTheFile) {
+  struct Bad {
+    std::string label, path, expected;
+  };
+  std::filesystem::create_directories(dir_ / "a_directory.urdf");
+  std::string nested = "<robot name=\"x\">";  // past TinyXML2's element depth limit
+  for (int i = 0; i < 20000; ++i) nested += "<a>";
+  nested += "</robot>";
+  const std::vector<Bad> cases = {
+      {"missing", (dir_ / "missing.urdf").string(), "no such file"},
+      {"directory", (dir_ / "a_directory.urdf").string(), "directory"},
+      {"empty", write("empty.urdf", ""), "empty"},
+      {"blank", write("blank.urdf", " \n\t\n"), "empty"},
+      {"not xml", write("text.urdf", "this is not XML\n"), "not well-formed XML"},
+      {"binary", write("binary.urdf", std::string("\x00\x01\xff\xfe<<", 6)), "XML"},
+      {"unclosed", write("unclosed.urdf", "<robot name=\"x\"><link name=\"a\">\n"), "not well-formed XML"},
+      {"no robot", write("norobot.urdf", "<?xml version=\"1.0\"?>\n<model name=\"x\"/>\n"), "<robot>"},
+      {"only a declaration", write("decl.urdf", "<?xml version=\"1.0\"?>\n"), "<robot>"},
+      {"robot without name", write("noname.urdf", "<robot><link name=\"a\"/></robot>"), "'name'"},
+      {"two top-level", write("two.urdf", "<robot name=\"x\"><link name=\"a\"/></robot><robot name=\"y\"/>"), "second"},
+      {"deeply nested", write("nested.urdf", nested), "not well-formed XML"},
+      {"too large", write("huge.urdf", std::string(kMaxUrdfBytes + 1, ' ')), "more than the limit"},
+      {"character device", "/dev/zero", "not a regular file"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.label);
+    const std::string msg = input_error_message([&] { load_model(c.path); });
+    EXPECT_TRUE(contains(msg, c.path));
+    EXPECT_TRUE(contains(msg, c.expected));
+    // Only the one line reaches stderr: nothing from TinyXML or urdfdom's console_bridge.
+    test::expect_one_line_error(test::run_motopt("dynamics --robot " + test::shell_quote(c.path) +
+                                                 " --state tests/data/hrp2_half_sitting_state.json"),
+                                c.path);
+  }
+  if (::geteuid() != 0) {  // root reads any file
+    const std::string locked = write("locked.urdf", kValidUrdf);
+    std::filesystem::permissions(locked, std::filesystem::perms::none);
+    EXPECT_TRUE(contains(input_error_message([&] { load_model(locked); }), locked));
+  }
+}
+
+TEST_F(UrdfStrict, ZeroDofRobotsLoad) {
+  const std::string single = write("single.urdf", R"(<robot name="brick"><link name="brick"><inertial>
+      <mass value="2"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link></robot>)");
+  const Model one = load_model(single);
+  EXPECT_EQ(one.nq, 0);
+  EXPECT_EQ(one.links.size(), 1u);
+  EXPECT_EQ(one.links[0].body, -1);
+  EXPECT_NEAR(one.total_mass(), 2.0, kMassTol);
+  EXPECT_EQ(one.related.size(), 0);
+
+  std::string fixed_only = robot_text({"base", "a", "b"}, {"f1:fixed:base:a", "f2:fixed:a:b"});
+  const Model welded = load_model(write("welded.urdf", fixed_only));
+  EXPECT_EQ(welded.nq, 0);
+  EXPECT_EQ(welded.links.size(), 3u);
+  for (const auto& l : welded.links) EXPECT_EQ(l.body, -1) << l.name;
+  // Rooted at a welded link too.
+  EXPECT_EQ(load_model(write("welded2.urdf", fixed_only), std::string("b")).root_link, "b");
+  // A sidecar for a robot without movable joints needs no [joints] table.
+  const std::string sidecar = write("welded.actuators.toml", "[robot]\nurdf = \"welded.urdf\"\n");
+  const Model with_sidecar = load_model(write("welded.urdf", fixed_only), std::nullopt, sidecar);
+  EXPECT_TRUE(with_sidecar.has_actuators);
+  EXPECT_TRUE(with_sidecar.actuators.empty());
+}
+
+TEST_F(UrdfStrict, SidecarValuesOutOfRangeNameTheFileLineAndKey) {
+  const std::string planar2 = test::slurp(test::robot_path("planar2.actuators.toml"));
+  struct SidecarEdit {
+    std::string from, to, key;
+  };
+  const std::vector<SidecarEdit> edits = {
+      {"gear_ratio = 160.0", "gear_ratio = 0.0", "joints.joint1.gear_ratio"},
+      {"gear_ratio = 160.0", "gear_ratio = -160.0", "joints.joint1.gear_ratio"},
+      {"gear_ratio = 160.0", "gear_ratio = 1e9", "joints.joint1.gear_ratio"},
+      {"gear_ratio = 160.0", "gear_ratio = nan", "joints.joint1.gear_ratio"},
+      {"torque_constant = 0.06", "torque_constant = 0", "joints.joint1.torque_constant"},
+      {"torque_constant = 0.06", "torque_constant = 1e300", "joints.joint1.torque_constant"},
+      {"winding_resistance = 2.0", "winding_resistance = -2.0", "joints.joint2.winding_resistance"},
+      {"winding_resistance = 2.0", "winding_resistance = inf", "joints.joint2.winding_resistance"},
+      {"stall_torque = 100.0", "stall_torque = 1e300", "joints.joint2.stall_torque"},
+      {"no_load_speed = 18.0", "no_load_speed = 0.0", "joints.joint2.no_load_speed"},
+      {"no_load_speed = 18.0", "no_load_speed = 1e12", "joints.joint2.no_load_speed"},
+  };
+  // The URDF must sit next to it for robot.urdf to name it; the sidecar is passed explicitly.
+  for (size_t i = 0; i < edits.size(); ++i) {
+    const auto& e = edits[i];
+    SCOPED_TRACE(e.to);
+    std::string text = planar2;
+    const size_t at = text.find(e.from);
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, e.from.size(), e.to);
+    const std::string sidecar = write("planar2_" + std::to_string(i) + ".actuators.toml", text);
+    const std::string msg =
+        input_error_message([&] { load_model(test::robot_path("planar2.urdf"), std::nullopt, sidecar); });
+    ASSERT_EQ(msg.rfind(sidecar + ":", 0), 0u) << msg;
+    EXPECT_TRUE(std::regex_search(msg.substr(sidecar.size()), std::regex("^:[0-9]+: key '" + e.key + "'"))) << msg;
+  }
+  EXPECT_NO_THROW(load_model(test::robot_path("planar2.urdf"), std::nullopt,
+                             write("planar2_ok.actuators.toml", planar2)));
 }
 
 }  // namespace

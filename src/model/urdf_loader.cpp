@@ -1,5 +1,7 @@
 // URDF → Model: fixed-joint merging, re-rooting at the support link, actuator sidecar.
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <array>
@@ -13,14 +15,17 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "model/errors.hpp"
+#include "model/limits.hpp"
 #include "model/model.hpp"
 #include "model/toml_util.hpp"
+#include "model/urdf_check.hpp"
 
 namespace motopt {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Inertia eigenvalues below −kInertiaTolerance·trace are rejected as not positive semi-definite.
+// Relative tolerance of the inertia checks (eigenvalues ≥ −tol·trace, λ_i + λ_j ≥ λ_k − tol·trace):
+// room for inertias written with 6 significant digits, far below any physical error.
 constexpr double kInertiaTolerance = 1e-9;
 
 /// Captures urdfdom's console_bridge messages so a parse failure gives one line with its reason.
@@ -43,6 +48,28 @@ Pose to_pose(const urdf::Pose& u) {
   return X;
 }
 
+/// The whole URDF file; a missing, unreadable or empty file or a directory is an InputError.
+std::string read_urdf_text(const std::string& file) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (status.type() == std::filesystem::file_type::not_found)
+    throw InputError(file + ": cannot open URDF file: no such file");
+  if (status.type() == std::filesystem::file_type::directory)
+    throw InputError(file + ": cannot open URDF file: it is a directory");
+  if (status.type() != std::filesystem::file_type::regular)  // a FIFO or /dev/zero would never end
+    throw InputError(file + ": cannot open URDF file: not a regular file");
+  if (const auto size = std::filesystem::file_size(file, ec); !ec && size > static_cast<uintmax_t>(kMaxUrdfBytes))
+    throw InputError(file + ": URDF file has " + std::to_string(size) + " bytes, more than the limit of " +
+                     std::to_string(kMaxUrdfBytes) + " (robots/README.md, limits)");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file + ": cannot open URDF file: " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(file + ": cannot read URDF file: " + std::strerror(errno));
+  if (text.str().find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(file + ": URDF file is empty");
+  return text.str();
+}
+
 bool finite_pose(const urdf::Pose& u) {
   return std::isfinite(u.position.x) && std::isfinite(u.position.y) && std::isfinite(u.position.z) &&
          std::isfinite(u.rotation.x) && std::isfinite(u.rotation.y) && std::isfinite(u.rotation.z) &&
@@ -59,12 +86,24 @@ Inertia link_inertia(const std::string& file, const urdf::Link& link) {
       throw InputError(file + ": link '" + link.name + "': <inertial> has a non-finite value");
   if (!finite_pose(in.origin))
     throw InputError(file + ": link '" + link.name + "': <inertial><origin> has a non-finite value");
-  if (in.mass < 0.0) throw InputError(file + ": link '" + link.name + "': negative mass");
+  if (in.mass < 0.0) throw InputError(file + ": link '" + link.name + "' inertial/mass: negative mass");
+  // URDF gives the six independent entries, so I (about the CoM) is symmetric by construction.
   Matrix3 I;
   I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Matrix3>(I).eigenvalues();
-  if (ev.minCoeff() < -kInertiaTolerance * std::max(1.0, I.trace()))
-    throw InputError(file + ": link '" + link.name + "': inertia matrix is not positive semi-definite");
+  const std::string what = file + ": link '" + link.name + "' inertial/inertia: ";
+  if (in.mass == 0.0 && !I.isZero(0.0))
+    throw InputError(what + "a massless link (mass 0) must have a zero inertia");
+  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Matrix3>(I).eigenvalues();  // ascending
+  const double tol = kInertiaTolerance * std::max(std::abs(I.trace()), std::numeric_limits<double>::min());
+  auto moments = [&] {
+    std::ostringstream s;
+    s << "principal moments " << ev[0] << ", " << ev[1] << ", " << ev[2] << " kg·m²";
+    return s.str();
+  };
+  if (ev[0] < -tol) throw InputError(what + "not positive semi-definite (" + moments() + ")");
+  // Principal moments of a real body: λ0 + λ1 ≥ λ2 (the other two follow from the ordering).
+  if (ev[0] + ev[1] < ev[2] - tol)
+    throw InputError(what + "violates the triangle inequality λ1 + λ2 ≥ λ3 (" + moments() + ")");
   const Pose X_link_com = to_pose(in.origin);
   Inertia out;
   out.mass = in.mass;
@@ -110,7 +149,10 @@ void read_actuators(Model& model, const std::string& path) {
     toml_util::check_keys(path, robot, "robot.", {"urdf"});
     toml_util::get_string_or(path, robot, "robot.", "urdf", "");
   }
-  const toml::table& joints = toml_util::get_table(path, doc, "", "joints");
+  // A robot without movable joints (nq = 0) needs no [joints] table.
+  static const toml::table kNoJoints;
+  const toml::table& joints =
+      model.nq == 0 && !doc.contains("joints") ? kNoJoints : toml_util::get_table(path, doc, "", "joints");
   model.actuators.assign(model.nq, Actuator{});
   std::vector<bool> seen(model.nq, false);
   for (const auto& [k, node] : joints) {
@@ -130,16 +172,19 @@ void read_actuators(Model& model, const std::string& path) {
     a.winding_resistance = toml_util::get_number(path, *t, prefix, "winding_resistance");
     a.stall_torque = toml_util::get_number(path, *t, prefix, "stall_torque");
     a.no_load_speed = toml_util::get_number(path, *t, prefix, "no_load_speed");
-    auto positive = [&](const char* key, double v, bool allow_zero) {
-      if (v < 0.0 || (!allow_zero && v == 0.0))
-        throw InputError(toml_util::where(path, t->get(key), prefix + key) + ": must be " +
-                         (allow_zero ? "≥ 0" : "> 0"));
+    // Each value in (0, hi], or [0, hi] when allow_zero (robots/README.md, limits).
+    auto in_range = [&](const char* key, double v, bool allow_zero, double hi, const char* unit) {
+      if (v < 0.0 || (!allow_zero && v == 0.0) || v > hi) {
+        std::ostringstream s;
+        s << ": must be in " << (allow_zero ? "[0, " : "(0, ") << hi << "]" << unit << ", got " << v;
+        throw InputError(toml_util::where(path, t->get(key), prefix + key) + s.str());
+      }
     };
-    positive("gear_ratio", a.gear_ratio, false);
-    positive("torque_constant", a.torque_constant, false);
-    positive("winding_resistance", a.winding_resistance, true);
-    positive("stall_torque", a.stall_torque, false);
-    positive("no_load_speed", a.no_load_speed, false);
+    in_range("gear_ratio", a.gear_ratio, false, kMaxGearRatio, "");
+    in_range("torque_constant", a.torque_constant, false, kMaxTorqueConstant, " N·m/A");
+    in_range("winding_resistance", a.winding_resistance, true, kMaxWindingResistance, " Ω");
+    in_range("stall_torque", a.stall_torque, false, kMaxEffort, " N·m");
+    in_range("no_load_speed", a.no_load_speed, false, kMaxVelocity, " rad/s");
     model.actuators[it->second] = a;
     seen[it->second] = true;
   }
@@ -156,16 +201,15 @@ void read_actuators(Model& model, const std::string& path) {
 Model load_model(const std::string& urdf_path, const std::optional<std::string>& root_link,
                  const std::optional<std::string>& actuators_path) {
   const std::string& file = urdf_path;
-  std::ifstream in(file);
-  if (!in) throw InputError(file + ": cannot open URDF file");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = read_urdf_text(file);
+  // Numbers, repeated elements, the tree and its size, before urdfdom (lenient) reads anything.
+  const urdf_check::Summary summary = urdf_check::check_urdf_text(file, text);
 
   CaptureHandler handler;
   console_bridge::useOutputHandler(&handler);
   urdf::ModelInterfaceSharedPtr urdf_model;
   try {
-    urdf_model = urdf::parseURDF(text.str());
+    urdf_model = urdf::parseURDF(text);
   } catch (const std::exception& e) {
     console_bridge::restorePreviousOutputHandler();
     throw InputError(file + ": invalid URDF: " + e.what());
@@ -176,6 +220,12 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
 
   const urdf::LinkConstSharedPtr urdf_root = urdf_model->getRoot();
   if (!urdf_root) throw InputError(file + ": URDF has no root link");
+  // urdfdom parses with TinyXML 1, the check with TinyXML2: both must have seen the same elements.
+  if (urdf_model->links_.size() != static_cast<size_t>(summary.links) ||
+      urdf_model->joints_.size() != static_cast<size_t>(summary.joints))
+    throw InputError(file + ": urdfdom read " + std::to_string(urdf_model->links_.size()) + " links and " +
+                     std::to_string(urdf_model->joints_.size()) + " joints where the XML has " +
+                     std::to_string(summary.links) + " and " + std::to_string(summary.joints));
 
   // Link groups: links joined by fixed joints form one rigid body; its representative ("rep") is
   // the group's link nearest the URDF root.
