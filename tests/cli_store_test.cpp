@@ -68,7 +68,7 @@ class CliStoreTest : public ::testing::Test {
       c.hash = "abcdef00000000000000000000000" + std::to_string(100 + k);
       s.cases.push_back(c);
     }
-    store::Database db = store::Database::open(db_path_, true);
+    store::Database db = store::Database::open(db_path_, store::Access::kWrite);
     db.register_cases(db.begin_study(s), s);
     for (int k = 0; k < 2; ++k) {
       solver::SolveResult r;
@@ -200,7 +200,7 @@ KickCase store_kick_case(const fs::path& dir, const std::string& db_path) {
   problem.initial_point(k.r.x.data());
   k.r.tf = problem.tf(k.r.x.data());
   k.r.energy = problem.energy(k.r.x.data());
-  store::Database db = store::Database::open(db_path, true);
+  store::Database db = store::Database::open(db_path, store::Access::kWrite);
   db.register_cases(db.begin_study(k.study), k.study);
   db.record_result(k.study.cases[0].hash, k.r, k.model.joint_names, k.c.npj, "", 1.0);
   return k;

@@ -3,6 +3,7 @@
 // not ours (corrupt, foreign, other schema version, locked) without touching it.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 
 #include "model/errors.hpp"
 #include "store/database.hpp"
+#include "store/runner_lock.hpp"
 
 namespace motopt::store {
 namespace {
@@ -131,11 +133,11 @@ solver::SolveResult fake_result(int n, int m, double energy) {
 const std::vector<std::string> kJoints = {"J0", "J1", "J2"};
 
 TEST_F(StoreTest, NewDatabaseHasMetaSchemaVersionAndWalJournal) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   EXPECT_EQ(scalar(db, "SELECT value FROM meta WHERE key = 'application'"), "motopt");
   EXPECT_EQ(scalar(db, "SELECT value FROM meta WHERE key = 'schema_version'"), std::to_string(kSchemaVersion));
-  EXPECT_EQ(scalar(db, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(scalar(db, "PRAGMA foreign_keys"), "1");
+  EXPECT_EQ(scalar(db, "SELECT * FROM pragma_journal_mode"), "wal");
+  EXPECT_EQ(scalar(db, "SELECT * FROM pragma_foreign_keys"), "1");
   for (const char* t : {"studies", "cases", "study_cases", "results", "iterations", "trajectories"})
     EXPECT_EQ(scalar(db, std::string("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = '") + t + "'"),
               "1")
@@ -148,15 +150,15 @@ TEST_F(StoreTest, NewDatabaseHasMetaSchemaVersionAndWalJournal) {
 
 TEST_F(StoreTest, ReopeningAnExistingDatabaseKeepsItsContents) {
   {
-    Database db = Database::open(file("r.sqlite"), true);
+    Database db = Database::open(file("r.sqlite"), Access::kWrite);
     db.register_cases(db.begin_study(make_study()), make_study());
   }
-  Database db = Database::open(file("r.sqlite"), false);
+  Database db = Database::open(file("r.sqlite"), Access::kReadOnly);
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
 }
 
 TEST_F(StoreTest, BeginStudyRecordsFileTextVersionHostAndUtcStart) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   const int64_t id = db.begin_study(s);
   const QueryTable t =
@@ -176,7 +178,7 @@ TEST_F(StoreTest, BeginStudyRecordsFileTextVersionHostAndUtcStart) {
 }
 
 TEST_F(StoreTest, RegisterCasesIsIdempotentAndKeepsDoneStatus) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
@@ -185,21 +187,21 @@ TEST_F(StoreTest, RegisterCasesIsIdempotentAndKeepsDoneStatus) {
   db.record_result(s.cases[0].hash, fake_result(5, 4, 1.5), kJoints, 9, "", 13.0);
   db.record_failure(s.cases[1].hash, "timeout", 900.0);
 
-  const int64_t second = db.begin_study(s);
+  const int64_t second = db.begin_study(s);  // the same study: the same row
   db.register_cases(second, s);
   db.register_cases(second, s);  // twice in the same run as well
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
   EXPECT_EQ(db.status(s.cases[0].hash), "done");
   EXPECT_EQ(db.status(s.cases[1].hash), "failed");
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM results"), "1");
-  EXPECT_EQ(scalar(db, "SELECT count(*) FROM studies"), "2");
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM studies"), "1");
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM study_cases WHERE study_id = " + std::to_string(second)), "4");
-  EXPECT_EQ(scalar(db, "SELECT count(*) FROM study_cases"), "8");
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM study_cases"), "4");
   EXPECT_FALSE(db.status("ffffffffffffffffffffffffffffffff").has_value());
 }
 
 TEST_F(StoreTest, SweptFieldsAreColumnsHoldingTypedValues) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   const QueryTable t = db.query(
@@ -227,7 +229,7 @@ TEST_F(StoreTest, SweptFieldsAreColumnsHoldingTypedValues) {
 }
 
 TEST_F(StoreTest, SweptFieldOfALaterStudyIsAddedAndFilledForEarlierCases) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   study::Study later;
@@ -257,7 +259,7 @@ TEST_F(StoreTest, SweptFieldOfALaterStudyIsAddedAndFilledForEarlierCases) {
 }
 
 TEST_F(StoreTest, SweptFieldNamedLikeAFixedColumnIsRejected) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   study::Study s = make_study();
   s.swept_fields.push_back("Status");
   try {
@@ -270,7 +272,7 @@ TEST_F(StoreTest, SweptFieldNamedLikeAFixedColumnIsRejected) {
 }
 
 TEST_F(StoreTest, RecordResultWritesEveryTableInOneTransaction) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   const std::string& h = s.cases[2].hash;
@@ -333,23 +335,23 @@ TEST_F(StoreTest, RecordResultWritesEveryTableInOneTransaction) {
 }
 
 TEST_F(StoreTest, RecordResultFailingHalfwayLeavesNothingBehind) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   db.mark_running(s.cases[0].hash);
   // The trajectory insert, after the result and iteration rows, fails.
-  db.query("CREATE TRIGGER no_trajectories BEFORE INSERT ON trajectories BEGIN SELECT RAISE(ABORT, 'refused'); END");
+  raw_exec(db.path(), "CREATE TRIGGER no_trajectories BEFORE INSERT ON trajectories BEGIN SELECT RAISE(ABORT, 'refused'); END");
   EXPECT_ANY_THROW(db.record_result(s.cases[0].hash, fake_result(5, 4, 1.0), kJoints, 9, "", 1.0));
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM results"), "0");
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM iterations"), "0");
   EXPECT_EQ(db.status(s.cases[0].hash), "running");
-  db.query("DROP TRIGGER no_trajectories");
+  raw_exec(db.path(), "DROP TRIGGER no_trajectories");
   db.record_result(s.cases[0].hash, fake_result(5, 4, 1.0), kJoints, 9, "", 1.0);  // the connection is usable
   EXPECT_EQ(db.status(s.cases[0].hash), "done");
 }
 
 TEST_F(StoreTest, NonFiniteNumbersAreStoredAsNull) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   solver::SolveResult r = fake_result(3, 2, std::nan(""));
@@ -363,7 +365,7 @@ TEST_F(StoreTest, NonFiniteNumbersAreStoredAsNull) {
 }
 
 TEST_F(StoreTest, UnknownHashIsALogicError) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   const std::string unknown = "ffffffffffffffffffffffffffffffff";
@@ -376,7 +378,7 @@ TEST_F(StoreTest, UnknownHashIsALogicError) {
 }
 
 TEST_F(StoreTest, RecordFailureKeepsTheReasonAndDropsAnOldResult) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   const std::string& h = s.cases[1].hash;
@@ -393,7 +395,7 @@ TEST_F(StoreTest, RecordFailureKeepsTheReasonAndDropsAnOldResult) {
 }
 
 TEST_F(StoreTest, ResetRunningSetsRunningCasesBackToPending) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   db.mark_running(s.cases[0].hash);
@@ -412,7 +414,7 @@ TEST_F(StoreTest, ResetRunningSetsRunningCasesBackToPending) {
 }
 
 TEST_F(StoreTest, WarmStartRoundTripsVariablesAndMultipliersExactly) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   const solver::SolveResult r = fake_result(151, 400, 83.7);
@@ -427,7 +429,7 @@ TEST_F(StoreTest, WarmStartRoundTripsVariablesAndMultipliersExactly) {
 }
 
 TEST_F(StoreTest, QueryReturnsColumnsTypesAndRejectsBadSql) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const QueryTable t = db.query("SELECT 1 AS a, 0.1 AS b, 'x' AS c, NULL AS d, x'00ff' AS e");
   ASSERT_EQ(t.columns, (std::vector<std::string>{"a", "b", "c", "d", "e"}));
   EXPECT_EQ(t.types[0], (std::vector<ValueType>{ValueType::kInteger, ValueType::kReal, ValueType::kText,
@@ -448,7 +450,7 @@ TEST_F(StoreTest, QueryReturnsColumnsTypesAndRejectsBadSql) {
 }
 
 TEST_F(StoreTest, FindCaseByIdOrUniqueHashPrefix) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   db.record_result(s.cases[2].hash, fake_result(3, 2, 1.0), kJoints, 7, "", 1.0);
@@ -468,7 +470,7 @@ TEST_F(StoreTest, FindCaseByIdOrUniqueHashPrefix) {
 }
 
 TEST_F(StoreTest, StudySummariesCountStatusesAndTakeMedians) {
-  Database db = Database::open(file("r.sqlite"), true);
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
   db.register_cases(db.begin_study(s), s);
   solver::SolveResult a = fake_result(3, 2, 10.0), b = fake_result(3, 2, 30.0), c = fake_result(3, 2, 20.0);
@@ -500,7 +502,7 @@ TEST_F(StoreTest, StudySummariesCountStatusesAndTakeMedians) {
 /// open() throws InputError whose message starts with the file and contains `phrase`.
 void expect_open_error(const std::string& path, bool create, const std::string& phrase) {
   try {
-    Database::open(path, create);
+    Database::open(path, create ? Access::kWrite : Access::kReadOnly);
     FAIL() << "expected InputError for " << path;
   } catch (const InputError& e) {
     const std::string msg = e.what();
@@ -543,7 +545,7 @@ TEST_F(StoreTest, DatabaseOfAnotherApplicationIsRejected) {
 
 TEST_F(StoreTest, OtherSchemaVersionIsRejectedNamingBothVersions) {
   const std::string path = file("v2.sqlite");
-  Database::open(path, true);
+  Database::open(path, Access::kWrite);
   raw_exec(path, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
   expect_open_error(path, false, "schema version 2, this motopt reads 1");
   expect_open_error(path, true, "schema version 2, this motopt reads 1");
@@ -553,24 +555,293 @@ TEST_F(StoreTest, EmptyFileIsRejectedUnlessCreating) {
   const std::string path = file("empty.sqlite");
   std::ofstream(path).close();
   expect_open_error(path, false, "not a motopt results database");
-  Database db = Database::open(path, true);
+  Database db = Database::open(path, Access::kWrite);
   EXPECT_EQ(scalar(db, "SELECT value FROM meta WHERE key = 'application'"), "motopt");
   expect_open_error(file("missing.sqlite"), false, "no such results database");
 }
 
 TEST_F(StoreTest, LockedDatabaseIsReportedAfterTheBusyTimeout) {
   const std::string path = file("locked.sqlite");
-  Database::open(path, true);
+  Database::open(path, Access::kWrite);
   sqlite3* other = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &other), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  // WAL: readers are not blocked by a writer; a second writer is.
+  EXPECT_NO_THROW(Database::open(path, Access::kReadOnly));
   const auto t0 = std::chrono::steady_clock::now();
-  expect_open_error(path, false, "database is locked by another process");
+  expect_open_error(path, true, "database is locked by another process");
   const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(waited, 0.9 * kBusyTimeoutMs / 1000.0);
   sqlite3_exec(other, "ROLLBACK", nullptr, nullptr, nullptr);
   sqlite3_close(other);
-  EXPECT_NO_THROW(Database::open(path, false));
+  EXPECT_NO_THROW(Database::open(path, Access::kReadOnly));
+}
+
+
+// --- Read-only access --------------------------------------------------------------------------
+
+/// The files next to a database that SQLite may make.
+std::vector<std::string> sidecars(const std::string& path) {
+  std::vector<std::string> out;
+  for (const char* s : {"-wal", "-shm", "-journal"})
+    if (fs::exists(path + s)) out.push_back(path + s);
+  return out;
+}
+
+TEST_F(StoreTest, ReadOnlyOpenCreatesNothingAndLeavesNoWalBehind) {
+  expect_open_error(file("missing.sqlite"), false, "no such results database");
+  EXPECT_FALSE(fs::exists(file("missing.sqlite")));
+  expect_open_error(dir_.string(), false, "is a directory");
+  const std::string path = file("r.sqlite");
+  {
+    Database db = Database::open(path, Access::kWrite);
+    db.register_cases(db.begin_study(make_study()), make_study());
+  }
+  ASSERT_TRUE(sidecars(path).empty());
+  const std::string before = slurp(path);
+  {
+    Database db = Database::open(path, Access::kReadOnly);
+    EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
+    EXPECT_EQ(db.study_summaries().size(), 1u);
+    EXPECT_EQ(db.find_case("1").id, 1);
+    EXPECT_THROW(db.mark_running(make_study().cases[0].hash), InputError);  // SQLite refuses the write
+  }
+  EXPECT_EQ(slurp(path), before);
+  EXPECT_TRUE(sidecars(path).empty());
+  // While a writer has it open, its -wal and -shm stay.
+  Database writer = Database::open(path, Access::kWrite);
+  EXPECT_EQ(scalar(writer, "SELECT count(*) FROM cases"), "4");
+  { Database reader = Database::open(path, Access::kReadOnly); }
+  EXPECT_TRUE(fs::exists(path + "-wal"));
+  EXPECT_EQ(scalar(writer, "SELECT count(*) FROM studies"), "1");
+}
+
+/// Statements that change a database or the file system, or need more than a SELECT.
+const std::vector<std::string> kHostileSql = {
+    "DROP TABLE iterations",
+    "DELETE FROM cases",
+    "UPDATE cases SET status = 'pending'",
+    "INSERT INTO meta VALUES ('x', 'y')",
+    "SELECT 1; DELETE FROM cases",
+    "SELECT 1; SELECT 2",
+    "ATTACH DATABASE ':memory:' AS other",
+    "DETACH DATABASE main",
+    "VACUUM",
+    "PRAGMA user_version = 5",
+    "PRAGMA main.journal_mode = DELETE",
+    "PRAGMA journal_mode = DELETE",
+    "PRAGMA foreign_keys = OFF",
+    "PRAGMA writable_schema = ON",
+    "PRAGMA wal_checkpoint(TRUNCATE)",
+    "PRAGMA optimize",
+    "PRAGMA journal_mode",  // SQLite does not count it as read-only: read it as pragma_journal_mode
+    "SELECT * FROM pragma_journal_mode('delete')",  // no such argument: an SQL error
+    "CREATE TABLE t (a)",
+    "CREATE TEMP TABLE t (a)",
+    "CREATE TEMP VIEW v AS SELECT 1",
+    "BEGIN",
+    "BEGIN; DELETE FROM cases; COMMIT",
+    "SAVEPOINT s",
+    "REINDEX",
+    "ANALYZE",
+    "SELECT load_extension('libm.so.6')",
+    "SELECT * FROM pragma_quick_check",
+    "WITH x AS (SELECT 1) DELETE FROM cases",
+    "REPLACE INTO meta VALUES ('application', 'other')",
+};
+
+TEST_F(StoreTest, QueryRunsOnlyOneReadOnlyStatementOnEitherAccess) {
+  const std::string path = file("r.sqlite");
+  {
+    Database db = Database::open(path, Access::kWrite);
+    db.register_cases(db.begin_study(make_study()), make_study());
+  }
+  const std::string before = slurp(path);
+  for (const Access access : {Access::kReadOnly, Access::kWrite}) {
+    Database db = Database::open(path, access);
+    for (const auto& sql : kHostileSql) {
+      SCOPED_TRACE(sql);
+      try {
+        db.query(sql);
+        ADD_FAILURE() << "expected InputError";
+      } catch (const InputError& e) {
+        const std::string msg = e.what();
+        EXPECT_TRUE(msg.rfind(path + ": query refused: ", 0) == 0 || msg.rfind(path + ": SQL error: ", 0) == 0) << msg;
+        EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+      }
+    }
+    EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
+    EXPECT_EQ(scalar(db, "SELECT count(*) FROM sqlite_temp_master"), "0");
+  }
+  EXPECT_EQ(slurp(path), before);
+  EXPECT_TRUE(sidecars(path).empty());
+}
+
+TEST_F(StoreTest, QueryAllowsSelectsCommentsSchemaPragmasAndTableFunctions) {
+  const std::string path = file("r.sqlite");
+  { Database::open(path, Access::kWrite); }
+  Database db = Database::open(path, Access::kReadOnly);
+  EXPECT_EQ(scalar(db, "SELECT 7;"), "7");
+  EXPECT_EQ(scalar(db, "/* lead */ SELECT 7 ; -- trailing\n ;  "), "7");
+  EXPECT_EQ(scalar(db, "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c LIMIT 5) SELECT sum(x) FROM c"),
+            "15");
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM pragma_table_info('cases')"), "13");
+  EXPECT_EQ(db.query("SELECT * FROM pragma_table_info('cases')").rows.size(), 13u);
+  EXPECT_EQ(db.query("PRAGMA table_info(results)").rows.size(), 20u);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM pragma_index_list('cases')"), "2");  // hash UNIQUE, status
+  EXPECT_EQ(db.query("SELECT * FROM json_each('[1, 2, 3]')").rows.size(), 3u);
+  EXPECT_EQ(scalar(db, "SELECT * FROM pragma_journal_mode"), "wal");  // settings read without a value
+  EXPECT_EQ(scalar(db, "SELECT * FROM pragma_user_version"), "0");
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM case_results"), "0");
+}
+
+TEST_F(StoreTest, QueryStopsAtItsTimeoutRowLimitAndValueLength) {
+  const std::string path = file("r.sqlite");
+  { Database::open(path, Access::kWrite); }
+  Database db = Database::open(path, Access::kReadOnly);
+  const std::string endless = "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT count(*) FROM c";
+  auto expect_error = [&](const std::string& sql, const QueryLimits& limits, const std::string& phrase) {
+    try {
+      db.query(sql, limits);
+      ADD_FAILURE() << "expected InputError for " << sql;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(phrase), std::string::npos) << e.what();
+    }
+  };
+  expect_error(endless, {0.2, 10}, path + ": query stopped after the 0.2 s limit (--timeout)");
+  const std::string rows = "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c LIMIT 11) SELECT x FROM c";
+  expect_error(rows, {60.0, 10}, path + ": query returns more than 10 rows (--max-rows");
+  EXPECT_EQ(db.query(rows, {60.0, 11}).rows.size(), 11u);
+  expect_error("SELECT zeroblob(" + std::to_string(kMaxValueBytes + 1) + ")", {}, "too big");
+  expect_error("SELECT 1", {0.0, 10}, "--timeout");
+  expect_error("SELECT 1", {std::nan(""), 10}, "--timeout");
+  expect_error("SELECT 1", {1.0, 0}, "--max-rows");
+  EXPECT_EQ(scalar(db, "SELECT 1"), "1");  // the connection is usable afterwards
+}
+
+/// A WAL database, closed (no -wal, no -shm), in a read-only directory: SQLite cannot make the
+/// -shm a WAL reader needs. Root ignores permissions: the CLI test covers it with capabilities
+/// dropped.
+TEST_F(StoreTest, WalDatabaseInAReadOnlyDirectoryCanBeRead) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root ignores permissions (CliStoreTest covers this without them)";
+  const fs::path ro = dir_ / "ro";
+  fs::create_directories(ro);
+  const std::string path = (ro / "r.sqlite").string();
+  {
+    Database db = Database::open(path, Access::kWrite);
+    db.register_cases(db.begin_study(make_study()), make_study());
+  }
+  ::chmod(path.c_str(), 0444);
+  ::chmod(ro.c_str(), 0555);
+  const std::string before = slurp(path);
+  {
+    Database db = Database::open(path, Access::kReadOnly);
+    EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
+  }
+  EXPECT_EQ(slurp(path), before);
+  EXPECT_TRUE(sidecars(path).empty());
+  expect_open_error(path, true, "read-only");
+  ::chmod(ro.c_str(), 0755);
+}
+
+TEST_F(StoreTest, TruncatedDatabaseIsRejectedAndNotModified) {
+  const std::string path = file("t.sqlite");
+  {
+    Database db = Database::open(path, Access::kWrite);
+    const study::Study s = make_study();
+    db.register_cases(db.begin_study(s), s);
+    for (int k = 0; k < 4; ++k) db.record_result(s.cases[k].hash, fake_result(2000, 2000, 1.0 + k), kJoints, 9, "", 1.0);
+  }
+  const std::string full = slurp(path);
+  ASSERT_GT(full.size(), 8u * 4096);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << full.substr(0, full.size() / 2);
+  const std::string before = slurp(path);
+  expect_open_error(path, false, "not a motopt results database");
+  expect_open_error(path, true, "not a motopt results database");
+  EXPECT_EQ(slurp(path), before);
+  EXPECT_TRUE(sidecars(path).empty());
+}
+
+TEST_F(StoreTest, ForeignWalDatabaseIsRejectedWithoutLeavingFiles) {
+  const std::string path = file("foreign_wal.sqlite");
+  raw_exec(path, "PRAGMA journal_mode = WAL; CREATE TABLE foo (a INTEGER); INSERT INTO foo VALUES (1);");
+  ASSERT_TRUE(sidecars(path).empty());
+  const std::string before = slurp(path);
+  expect_open_error(path, false, "not a motopt results database");
+  expect_open_error(path, true, "not a motopt results database");
+  EXPECT_EQ(slurp(path), before);
+  EXPECT_TRUE(sidecars(path).empty());
+}
+
+// --- Study runs --------------------------------------------------------------------------------
+
+TEST_F(StoreTest, RunningTheSameStudyAgainReusesItsRow) {
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
+  const study::Study s = make_study();
+  const int64_t first = db.begin_study(s);
+  db.register_cases(first, s);
+  const std::string started = scalar(db, "SELECT started_at FROM studies");
+  EXPECT_EQ(db.begin_study(s), first);
+  db.register_cases(first, s);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM studies"), "1");
+  EXPECT_EQ(scalar(db, "SELECT started_at FROM studies"), started);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM study_cases"), "4");
+
+  study::Study edited = s;  // another text: another row
+  edited.text += "# edited\n";
+  EXPECT_NE(db.begin_study(edited), first);
+  study::Study rehashed = s;  // the same text, other cases (robot files or motopt changed)
+  rehashed.cases[1].hash = "00000000000000000000000000000ff1";
+  const int64_t third = db.begin_study(rehashed);
+  EXPECT_NE(third, first);
+  db.register_cases(third, rehashed);
+  EXPECT_EQ(db.begin_study(rehashed), third);
+  EXPECT_EQ(db.begin_study(s), first);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM studies"), "3");
+}
+
+// --- The runner lock ---------------------------------------------------------------------------
+
+/// RunnerLock throws InputError naming `path` and containing `phrase`.
+void expect_lock_error(const std::string& path, const std::string& phrase) {
+  try {
+    RunnerLock lock(path);
+    FAIL() << "expected InputError for " << path;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+    EXPECT_NE(msg.find(phrase), std::string::npos) << msg;
+  }
+}
+
+TEST_F(StoreTest, RunnerLockIsHeldByTheFileWhateverItsPath) {
+  const std::string path = file("sub/r.sqlite");
+  {
+    const RunnerLock lock(path);  // makes the folder and the file
+    EXPECT_TRUE(fs::is_regular_file(path));
+    fs::create_symlink(path, file("link.sqlite"));
+    fs::create_hard_link(path, file("hard.sqlite"));
+    for (const std::string& other : {path, file("link.sqlite"), file("hard.sqlite"), file("sub/./r.sqlite"),
+                                     file("sub/../sub/r.sqlite"), file("sub//r.sqlite")})
+      expect_lock_error(other, "another motopt run is writing this database");
+    // The database itself stays usable under the lock, by the runner and by readers.
+    Database db = Database::open(path, Access::kWrite);
+    db.register_cases(db.begin_study(make_study()), make_study());
+    EXPECT_EQ(scalar(db, "SELECT count(*) FROM cases"), "4");
+    Database reader = Database::open(file("link.sqlite"), Access::kReadOnly);
+    EXPECT_EQ(scalar(reader, "SELECT count(*) FROM cases"), "4");
+  }
+  EXPECT_NO_THROW(RunnerLock{file("hard.sqlite")});  // released
+  EXPECT_FALSE(fs::exists(path + ".lock"));
+}
+
+TEST_F(StoreTest, RunnerLockReportsPathsItCannotUse) {
+  std::ofstream(file("plain")) << "a file\n";
+  expect_lock_error(file("plain/r.sqlite"), "cannot create its folder");
+  expect_lock_error(file("plain/deeper/r.sqlite"), "cannot create its folder");
+  fs::create_directories(file("dir.sqlite"));
+  expect_lock_error(file("dir.sqlite"), "is a directory");
+  EXPECT_EQ(slurp(file("plain")), "a file\n");
 }
 
 }  // namespace

@@ -141,11 +141,12 @@ void print_json(std::ostream& os, const QueryTable& t) {
 
 struct QueryOptions {
   std::string db, sql, format = "table";
+  store::QueryLimits limits;
 };
 
 void run_query(const QueryOptions& o) {
-  store::Database db = store::Database::open(o.db, false);
-  const QueryTable t = db.query(o.sql);
+  store::Database db = store::Database::open(o.db, store::Access::kReadOnly);
+  const QueryTable t = db.query(o.sql, o.limits);
   if (o.format == "csv")
     print_csv(std::cout, t);
   else if (o.format == "json")
@@ -164,7 +165,7 @@ std::string stats_text(const store::Stats& s, const char* format) {
 }
 
 void run_show(const std::string& path) {
-  store::Database db = store::Database::open(path, false);
+  store::Database db = store::Database::open(path, store::Access::kReadOnly);
   const QueryTable totals = db.query("SELECT status, count(*) FROM cases GROUP BY status ORDER BY status");
   int cases = 0;
   std::string by_status;
@@ -244,7 +245,7 @@ struct ExportOptions {
 void run_export(const ExportOptions& o) {
   if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw InputError("--rate: must be a positive number of Hz");
   if (o.csv.empty() && o.links.empty()) throw InputError("export: give --csv FILE and/or --links FILE");
-  store::Database db = store::Database::open(o.db, false);
+  store::Database db = store::Database::open(o.db, store::Access::kReadOnly);
   const store::StoredCase sc = db.find_case(o.case_key);
   const std::string name = o.db + ": case " + std::to_string(sc.id) + " (" + sc.hash.substr(0, 12) + ")";
   if (!sc.trajectory) throw InputError(name + " is " + sc.status + ": it has no stored trajectory");
@@ -276,12 +277,17 @@ void run_export(const ExportOptions& o) {
 
 void add_query_command(CLI::App& app) {
   auto o = std::make_shared<QueryOptions>();
-  CLI::App* sub = app.add_subcommand("query", "Run SQL on a results database and print the rows");
-  sub->add_option("db", o->db, "results database (.sqlite)")->required();
-  sub->add_option("sql", o->sql, "SQL, e.g. \"SELECT hash, energy FROM case_results WHERE status = 'done'\"")
+  CLI::App* sub = app.add_subcommand("query", "Run one read-only SQL statement on a results database and print the rows");
+  sub->add_option("db", o->db, "results database (.sqlite), opened read-only")->required();
+  sub->add_option("sql", o->sql,
+                  "one read-only statement, e.g. \"SELECT hash, energy FROM case_results WHERE status = 'done'\"")
       ->required();
   sub->add_option("--format", o->format, "table, csv or json")
       ->check(CLI::IsMember({"table", "csv", "json"}))
+      ->capture_default_str();
+  sub->add_option("--timeout", o->limits.timeout, "stop the query after S seconds of wall-clock (> 0)")
+      ->capture_default_str();
+  sub->add_option("--max-rows", o->limits.max_rows, "refuse a result of more than N rows (≥ 1)")
       ->capture_default_str();
   sub->callback([o] { run_query(*o); });
 }

@@ -1,8 +1,4 @@
 // motopt plan / run / worker: study expansion, the parallel sweep, the worker process.
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +11,7 @@
 #include "cli/commands.hpp"
 #include "model/errors.hpp"
 #include "store/database.hpp"
+#include "store/runner_lock.hpp"
 #include "study/runner.hpp"
 #include "study/study.hpp"
 
@@ -99,16 +96,11 @@ int run_run(const RunCommandOptions& o) {
                    o.threads, cores, threads);
   }
   const std::string db_path = o.db_path.empty() ? "results/" + s.name + ".sqlite" : o.db_path;
-  if (const auto dir = std::filesystem::path(db_path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
 
-  // One runner per database: a second one would write the same cases.
-  const std::string lock_path = db_path + ".lock";
-  const int lock_fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);  // not held by workers
-  if (lock_fd < 0) throw InputError(lock_path + ": cannot create the runner lock file");
-  if (flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
-    throw InputError(db_path + ": another motopt run is writing this database (lock " + lock_path + ")");
-
-  store::Database db = store::Database::open(db_path, true);
+  // One runner per database: a second one would write the same cases. Declared before `db`, so
+  // released after it is closed (closing the lock's descriptor first would drop SQLite's locks).
+  const store::RunnerLock lock(db_path);
+  store::Database db = store::Database::open(db_path, store::Access::kWrite);
   const int64_t study_id = db.begin_study(s);
   db.register_cases(study_id, s);
   const int reset = db.reset_running();
@@ -161,7 +153,6 @@ int run_run(const RunCommandOptions& o) {
   }
   std::printf("solved %d, failed %d, interrupted %d, already done %d, in %.1f s → %s\n", sum.done, sum.failed,
               sum.interrupted, skipped_done, sum.wall, db_path.c_str());
-  close(lock_fd);
   if (sum.stopped_by_signal) {
     std::fprintf(stderr, "motopt: stopped by a signal; run the same command again to resume\n");
     return 130;

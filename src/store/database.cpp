@@ -459,75 +459,183 @@ void create_schema(sqlite3* db, const std::string& path) {
 
 }  // namespace
 
-Database Database::open(const std::string& path, bool create) {
-  namespace fs = std::filesystem;
+namespace {
+
+/// `file:` URI of a path (absolute, every byte outside [A-Za-z0-9/._~-] percent-encoded).
+std::string file_uri(const std::string& path) {
   std::error_code ec;
-  if (!create && !fs::exists(path, ec)) throw InputError(path + ": no such results database");
-  if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory, not a results database");
-  sqlite3* raw = nullptr;
-  const int flags = SQLITE_OPEN_READWRITE | (create ? SQLITE_OPEN_CREATE : 0);
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags, nullptr);
-  Database db(raw, path);  // closes the handle if anything below throws
-  if (rc != SQLITE_OK) fail(raw, rc, path, "cannot open");
+  std::filesystem::path abs = std::filesystem::absolute(path, ec);
+  if (ec) abs = path;
+  std::string uri = "file:";
+  for (unsigned char c : abs.string()) {
+    if (std::isalnum(c) || c == '/' || c == '.' || c == '_' || c == '~' || c == '-') {
+      uri += static_cast<char>(c);
+    } else {
+      char b[4];
+      std::snprintf(b, sizeof b, "%%%02X", c);
+      uri += b;
+    }
+  }
+  return uri;
+}
+
+bool exists(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::exists(std::filesystem::symlink_status(path, ec)) && !ec;
+}
+
+/// Settings of every connection; the read-only one also gets its bounds on values.
+void configure(sqlite3* raw, const std::string& path, Access access) {
   sqlite3_extended_result_codes(raw, 1);
   // A double-quoted name that is no column is an error, not a string literal: `"motion.npj"` in a
   // query of a database whose studies never swept it must not silently read as the text.
   check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_DQS_DML, 0, nullptr), path, "disable double-quoted strings");
   check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_DQS_DDL, 0, nullptr), path, "disable double-quoted strings");
+  // No writable_schema, no extensions, no side-effecting functions called from a file's views.
+  check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_DEFENSIVE, 1, nullptr), path, "defensive mode");
+  check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, nullptr), path, "no extensions");
+  check(raw, sqlite3_db_config(raw, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, nullptr), path, "untrusted schema");
   check(raw, sqlite3_busy_timeout(raw, kBusyTimeoutMs), path, "busy timeout");
-  exec(raw, "PRAGMA foreign_keys = ON", path);
+  if (access == Access::kReadOnly) sqlite3_limit(raw, SQLITE_LIMIT_LENGTH, kMaxValueBytes);
+}
+
+/// SQLite could not make the -shm (and -wal) of a WAL database it may only read: a read-only
+/// directory.
+bool cannot_make_wal_index(int rc) {
+  return rc == SQLITE_READONLY_DIRECTORY || rc == SQLITE_READONLY_CANTINIT || (rc & 0xff) == SQLITE_CANTOPEN;
+}
+
+}  // namespace
+
+Database Database::open(const std::string& path, Access access) {
+  namespace fs = std::filesystem;
+  const bool write = access == Access::kWrite;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!write && !fs::exists(st)) throw InputError(path + ": no such results database");
+  if (fs::is_directory(st)) throw InputError(path + ": is a directory, not a results database");
+  if (fs::exists(st) && !fs::is_regular_file(st)) throw InputError(path + ": not a regular file, not a results database");
+  const bool had_wal = exists(path + "-wal"), had_shm = exists(path + "-shm");
+  sqlite3* raw = nullptr;
+  const int flags = write ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE : SQLITE_OPEN_READONLY;
+  int rc = sqlite3_open_v2(path.c_str(), &raw, flags, nullptr);
+  Database db(raw, path);  // closes the handle if anything below throws
+  if (rc != SQLITE_OK) fail(raw, rc, path, "cannot open");
+  configure(raw, path, access);
+  if (!write) {
+    // A WAL database needs its -shm, which a read-only directory cannot hold: without a -wal (no
+    // transaction waiting to be checkpointed) and with nobody able to write there, the file is
+    // all there is, and `immutable=1` reads it without -shm or locks (sqlite.org/uri.html).
+    rc = sqlite3_exec(raw, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr);
+    if (cannot_make_wal_index(sqlite3_extended_errcode(raw)) && rc != SQLITE_OK && !exists(path + "-wal")) {
+      sqlite3_close_v2(raw);
+      db.db_ = raw = nullptr;
+      rc = sqlite3_open_v2((file_uri(path) + "?mode=ro&immutable=1").c_str(), &raw,
+                           SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+      db.db_ = raw;
+      if (rc != SQLITE_OK) fail(raw, rc, path, "cannot open");
+      configure(raw, path, access);
+    } else {
+      // A read-only connection cannot checkpoint, so as the last one it leaves the -wal and -shm
+      // it made: close() removes them as SQLite would (see there).
+      db.remove_sidecars_ = !had_wal && !had_shm;
+    }
+  }
+  if (write) exec(raw, "PRAGMA foreign_keys = ON", path);
   const bool writable = sqlite3_db_readonly(raw, "main") == 0;
-  if (!writable && create) throw InputError(path + ": cannot write the results database (read-only)");
+  if (!writable && write) throw InputError(path + ": cannot write the results database (read-only)");
   {
     // Under the write lock: nobody creates the tables between our check and our creation, and a
-    // database another process holds is reported now rather than at the first result. A read-only
-    // file can still be read (query, show, export).
-    Transaction tx(raw, path, writable);
+    // database another process holds is reported now rather than at the first result.
+    Transaction tx(raw, path, write);
     int objects = 0;
     {
-      Statement st(raw, "SELECT count(*) FROM sqlite_master", path);
-      if (st.step()) objects = static_cast<int>(st.integer(0));
+      Statement q(raw, "SELECT count(*) FROM sqlite_master", path);
+      if (q.step()) objects = static_cast<int>(q.integer(0));
     }
     if (objects == 0) {
-      if (!create) throw InputError(path + ": not a motopt results database (empty file)");
+      if (!write) throw InputError(path + ": not a motopt results database (empty file)");
       create_schema(raw, path);
     } else {
       check_motopt_database(raw, path);
     }
     tx.commit();
   }
-  if (writable) {
-    Statement st(raw, "PRAGMA journal_mode = WAL", path);
-    if (!st.step() || lower(st.text(0)) != "wal")
+  if (write) {
+    Statement q(raw, "PRAGMA journal_mode = WAL", path);
+    if (!q.step() || lower(q.text(0)) != "wal")
       throw InputError(path + ": cannot switch the database to WAL journal mode");
   }
   return db;
 }
 
-Database::~Database() {
-  if (db_) sqlite3_close_v2(db_);
+void Database::close() {
+  if (!db_) return;
+  sqlite3_close_v2(db_);
+  db_ = nullptr;
+  if (!remove_sidecars_ || !exists(path_ + "-wal") || exists(path_ + "-journal")) return;
+  // The -wal and -shm our read-only connection made: a read-write connection that only reads
+  // deletes them on close, as the last connection always does, and leaves them when another
+  // connection (a runner) still has the database open. It writes nothing to a WAL that is empty.
+  sqlite3* rw = nullptr;
+  if (sqlite3_open_v2(path_.c_str(), &rw, SQLITE_OPEN_READWRITE, nullptr) == SQLITE_OK &&
+      sqlite3_db_readonly(rw, "main") == 0)
+    sqlite3_exec(rw, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr);
+  sqlite3_close_v2(rw);
 }
 
-Database::Database(Database&& o) noexcept : db_(o.db_), path_(std::move(o.path_)) { o.db_ = nullptr; }
+Database::~Database() { close(); }
+
+Database::Database(Database&& o) noexcept
+    : db_(o.db_), path_(std::move(o.path_)), remove_sidecars_(o.remove_sidecars_) {
+  o.db_ = nullptr;
+}
 
 Database& Database::operator=(Database&& o) noexcept {
   if (this != &o) {
-    if (db_) sqlite3_close_v2(db_);
+    close();
     db_ = o.db_;
     path_ = std::move(o.path_);
+    remove_sidecars_ = o.remove_sidecars_;
     o.db_ = nullptr;
   }
   return *this;
 }
 
 int64_t Database::begin_study(const study::Study& s) {
+  Transaction tx(db_, path_);
+  // The same study run again (a resume, or a finished study checked once more) keeps its row;
+  // changed robot files or another motopt version give other hashes, hence a new row.
+  Statement same(db_, "SELECT id FROM studies WHERE name = ?1 AND file = ?2 AND text = ?3 ORDER BY id", path_);
+  same.bind(1, s.name).bind(2, s.file).bind(3, s.text);
+  std::vector<int64_t> candidates;
+  while (same.step()) candidates.push_back(same.integer(0));
+  for (const int64_t id : candidates) {
+    Statement linked(db_,
+                     "SELECT sc.study_index, c.hash FROM study_cases sc JOIN cases c ON c.id = sc.case_id "
+                     "WHERE sc.study_id = ?1 ORDER BY sc.study_index",
+                     path_);
+    linked.bind(1, id);
+    size_t k = 0;
+    bool equal = true;
+    while (equal && linked.step()) {
+      equal = k < s.cases.size() && linked.integer(0) == s.cases[k].index && linked.text(1) == s.cases[k].hash;
+      ++k;
+    }
+    if (equal && (k == s.cases.size() || k == 0)) {  // k = 0: a run stopped before registering
+      tx.commit();
+      return id;
+    }
+  }
   Statement st(db_,
                "INSERT INTO studies (name, file, description, text, motopt_version, git_commit, host, started_at) "
                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
                path_);
   st.bind(1, s.name).bind(2, s.file).bind(3, s.description).bind(4, s.text).bind(5, kVersion).bind(6, kGitCommit);
   st.bind(7, host_name()).bind(8, now_utc()).run();
-  return sqlite3_last_insert_rowid(db_);
+  const int64_t id = sqlite3_last_insert_rowid(db_);
+  tx.commit();
+  return id;
 }
 
 void Database::ensure_swept_columns(const study::Study& s) {
@@ -762,74 +870,196 @@ std::optional<solver::WarmStart> Database::warm_start(const std::string& hash) {
   return w;
 }
 
-QueryTable Database::query(const std::string& sql) {
-  QueryTable table;
+namespace {
+
+// PRAGMAs a query may use, as a statement or a table-valued function (pragma_table_info('cases')):
+// those that describe a table named by their argument, and those that read a setting when given
+// no value. Any other (wal_checkpoint, optimize, integrity_check, …) does work or writes.
+const std::set<std::string> kTablePragmas = {"table_info", "table_xinfo", "index_list",
+                                             "index_info", "index_xinfo", "foreign_key_list"};
+const std::set<std::string> kSettingPragmas = {"journal_mode", "foreign_keys",   "user_version", "application_id",
+                                               "schema_version", "page_size",    "page_count",   "encoding"};
+
+/// What a query's statement is refused for, for the message ("" while nothing was).
+struct QueryGuard {
+  std::string refused;
+  std::chrono::steady_clock::time_point deadline;
+  bool timed_out = false;
+};
+
+const char* action_name(int code) {
+  switch (code) {
+    case SQLITE_ATTACH: return "ATTACH";
+    case SQLITE_DETACH: return "DETACH";
+    case SQLITE_PRAGMA: return "PRAGMA";
+    case SQLITE_TRANSACTION: return "a transaction";
+    case SQLITE_SAVEPOINT: return "a savepoint";
+    case SQLITE_INSERT: return "INSERT";
+    case SQLITE_UPDATE: return "UPDATE";
+    case SQLITE_DELETE: return "DELETE";
+    case SQLITE_REINDEX: return "REINDEX";
+    case SQLITE_ANALYZE: return "ANALYZE";
+    default: return "a statement that is not a SELECT";
+  }
+}
+
+/// Allows what a SELECT needs and nothing else (sqlite.org/c3ref/set_authorizer.html).
+int authorize(void* user, int code, const char* a, const char* b, const char*, const char*) {
+  auto* g = static_cast<QueryGuard*>(user);
+  const std::string x = a ? a : "", y = b ? b : "";
+  switch (code) {
+    case SQLITE_SELECT:
+    case SQLITE_READ:
+    case SQLITE_RECURSIVE:
+      return SQLITE_OK;
+    case SQLITE_FUNCTION:
+      if (lower(y) != "load_extension") return SQLITE_OK;
+      g->refused = "function load_extension";
+      return SQLITE_DENY;
+    case SQLITE_PRAGMA:
+      if (kTablePragmas.count(lower(x)) || (b == nullptr && kSettingPragmas.count(lower(x)))) return SQLITE_OK;
+      g->refused = "PRAGMA " + x + (b ? " = " + y : std::string());
+      return SQLITE_DENY;
+    case SQLITE_UPDATE:
+      // `SELECT *` over a table-valued function (json_each, pragma_table_info) asks for this while
+      // it lists the columns; no statement can change sqlite_master (SQLite refuses, defensive
+      // mode), and sqlite3_stmt_readonly catches any real write.
+      if (lower(x) == "sqlite_master" || lower(x) == "sqlite_temp_master") return SQLITE_OK;
+      [[fallthrough]];
+    default:
+      if (g->refused.empty()) g->refused = action_name(code);
+      return SQLITE_DENY;
+  }
+}
+
+int past_deadline(void* user) {
+  auto* g = static_cast<QueryGuard*>(user);
+  if (std::chrono::steady_clock::now() < g->deadline) return 0;
+  g->timed_out = true;
+  return 1;  // interrupts the statement: SQLITE_INTERRUPT
+}
+
+/// The first word of a statement, upper-case ("DROP", "VACUUM"), for the message.
+std::string first_keyword(const char* sql) {
+  std::string w;
+  for (const char* p = sql; *p; ++p) {
+    if (std::isalpha(static_cast<unsigned char>(*p)))
+      w += static_cast<char>(std::toupper(static_cast<unsigned char>(*p)));
+    else if (!w.empty())
+      break;
+  }
+  return w.empty() ? "the statement" : w;
+}
+
+}  // namespace
+
+QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
+  if (!(limits.timeout > 0) || !std::isfinite(limits.timeout))
+    throw InputError("--timeout: must be a positive number of seconds");
+  if (limits.max_rows < 1) throw InputError("--max-rows: must be ≥ 1");
+  const std::string refuse = path_ + ": query refused: only one read-only statement (SELECT or WITH … SELECT) runs; ";
+  QueryGuard guard;
+  guard.deadline = std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(std::min(limits.timeout, 1e9)));
+  // Both hooks only while the user's SQL is prepared and run (the writer's own statements do not
+  // pass through here).
+  sqlite3_set_authorizer(db_, authorize, &guard);
+  sqlite3_progress_handler(db_, 1000, past_deadline, &guard);
+  struct Unhook {
+    sqlite3* db;
+    ~Unhook() {
+      sqlite3_set_authorizer(db, nullptr, nullptr);
+      sqlite3_progress_handler(db, 0, nullptr, nullptr);
+    }
+  } unhook{db_};
+  using Stmt = std::unique_ptr<sqlite3_stmt, int (*)(sqlite3_stmt*)>;
+  auto prepare = [&](const char*& next, const char* end) -> Stmt {
+    sqlite3_stmt* raw = nullptr;
+    const int rc = sqlite3_prepare_v2(db_, next, static_cast<int>(end - next), &raw, &next);
+    Stmt s(raw, sqlite3_finalize);
+    if (rc == SQLITE_OK) return s;
+    if (!guard.refused.empty()) throw InputError(refuse + "this one needs " + guard.refused);
+    if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED || (rc & 0xff) == SQLITE_CORRUPT ||
+        (rc & 0xff) == SQLITE_NOTADB)
+      fail(db_, rc, path_, "query");
+    throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
+  };
   const char* next = sql.c_str();
   const char* end = next + sql.size();
-  bool any = false;
+  Stmt stmt(nullptr, sqlite3_finalize);
+  while (!stmt && next < end) stmt = prepare(next, end);  // skips whitespace, comments and ';'
+  if (!stmt) throw InputError(path_ + ": SQL error: empty statement");
+  if (!sqlite3_stmt_readonly(stmt.get()))
+    throw InputError(refuse + "this one writes (" + first_keyword(sqlite3_sql(stmt.get())) + ")");
   while (next < end) {
-    sqlite3_stmt* raw = nullptr;
-    const char* tail = nullptr;
-    const int rc = sqlite3_prepare_v2(db_, next, static_cast<int>(end - next), &raw, &tail);
-    if (rc != SQLITE_OK) {
-      const std::string msg = sqlite3_errmsg(db_);
-      sqlite3_finalize(raw);
-      if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED) fail(db_, rc, path_, "query");
-      throw InputError(path_ + ": SQL error: " + msg);
+    bool second = false;
+    try {
+      second = prepare(next, end) != nullptr;
+    } catch (const InputError&) {
+      second = true;  // whatever follows, it is a second statement
     }
-    next = tail;
-    if (!raw) continue;  // whitespace or a comment
-    any = true;
-    std::unique_ptr<sqlite3_stmt, int (*)(sqlite3_stmt*)> s(raw, sqlite3_finalize);
-    const int ncol = sqlite3_column_count(raw);
-    QueryTable t;
-    for (int c = 0; c < ncol; ++c) t.columns.emplace_back(sqlite3_column_name(raw, c));
-    for (;;) {
-      const int step = sqlite3_step(raw);
-      if (step == SQLITE_DONE) break;
-      if (step != SQLITE_ROW) {
-        if ((step & 0xff) == SQLITE_BUSY || (step & 0xff) == SQLITE_LOCKED || (step & 0xff) == SQLITE_CORRUPT)
-          fail(db_, step, path_, "query");
-        throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
-      }
-      std::vector<std::optional<std::string>> row;
-      std::vector<ValueType> types;
-      for (int c = 0; c < ncol; ++c) {
-        switch (sqlite3_column_type(raw, c)) {
-          case SQLITE_NULL:
-            row.emplace_back(std::nullopt), types.push_back(ValueType::kNull);
-            break;
-          case SQLITE_INTEGER:
-            row.emplace_back(std::to_string(sqlite3_column_int64(raw, c))), types.push_back(ValueType::kInteger);
-            break;
-          case SQLITE_FLOAT:
-            row.emplace_back(shortest(sqlite3_column_double(raw, c))), types.push_back(ValueType::kReal);
-            break;
-          case SQLITE_BLOB: {
-            const auto* p = static_cast<const unsigned char*>(sqlite3_column_blob(raw, c));
-            const int n = sqlite3_column_bytes(raw, c);
-            std::string hex = "x'";
-            char b[3];
-            for (int k = 0; k < n; ++k) std::snprintf(b, sizeof b, "%02x", p[k]), hex += b;
-            row.emplace_back(hex + "'"), types.push_back(ValueType::kBlob);
-            break;
-          }
-          default: {
-            const auto* p = sqlite3_column_text(raw, c);
-            row.emplace_back(
-                std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(raw, c))));
-            types.push_back(ValueType::kText);
-          }
+    if (second) throw InputError(refuse + "a second statement follows the first");
+  }
+
+  sqlite3_stmt* raw = stmt.get();
+  const int ncol = sqlite3_column_count(raw);
+  QueryTable t;
+  for (int c = 0; c < ncol; ++c) t.columns.emplace_back(sqlite3_column_name(raw, c));
+  int64_t bytes = 0;
+  for (;;) {
+    const int step = sqlite3_step(raw);
+    if (step == SQLITE_DONE) break;
+    if (step != SQLITE_ROW) {
+      if (guard.timed_out)
+        throw InputError(path_ + ": query stopped after the " + shortest(limits.timeout) + " s limit (--timeout)");
+      if (!guard.refused.empty()) throw InputError(refuse + "this one needs " + guard.refused);
+      if ((step & 0xff) == SQLITE_BUSY || (step & 0xff) == SQLITE_LOCKED || (step & 0xff) == SQLITE_CORRUPT ||
+          (step & 0xff) == SQLITE_NOTADB)
+        fail(db_, step, path_, "query");
+      throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
+    }
+    if (static_cast<int64_t>(t.rows.size()) >= limits.max_rows)
+      throw InputError(path_ + ": query returns more than " + std::to_string(limits.max_rows) +
+                       " rows (--max-rows; or add a LIMIT)");
+    std::vector<std::optional<std::string>> row;
+    std::vector<ValueType> types;
+    for (int c = 0; c < ncol; ++c) {
+      switch (sqlite3_column_type(raw, c)) {
+        case SQLITE_NULL:
+          row.emplace_back(std::nullopt), types.push_back(ValueType::kNull);
+          break;
+        case SQLITE_INTEGER:
+          row.emplace_back(std::to_string(sqlite3_column_int64(raw, c))), types.push_back(ValueType::kInteger);
+          break;
+        case SQLITE_FLOAT:
+          row.emplace_back(shortest(sqlite3_column_double(raw, c))), types.push_back(ValueType::kReal);
+          break;
+        case SQLITE_BLOB: {
+          const auto* p = static_cast<const unsigned char*>(sqlite3_column_blob(raw, c));
+          const int n = sqlite3_column_bytes(raw, c);
+          std::string hex = "x'";
+          char b[3];
+          for (int k = 0; k < n; ++k) std::snprintf(b, sizeof b, "%02x", p[k]), hex += b;
+          row.emplace_back(hex + "'"), types.push_back(ValueType::kBlob);
+          break;
+        }
+        default: {
+          const auto* p = sqlite3_column_text(raw, c);
+          row.emplace_back(
+              std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(raw, c))));
+          types.push_back(ValueType::kText);
         }
       }
-      t.rows.push_back(std::move(row));
-      t.types.push_back(std::move(types));
     }
-    // The last statement that returns columns gives the table (a trailing COMMIT does not erase it).
-    if (ncol > 0 || table.columns.empty()) table = std::move(t);
+    for (const auto& v : row) bytes += 48 + static_cast<int64_t>(v ? v->size() : 0);
+    if (bytes > kMaxQueryBytes)
+      throw InputError(path_ + ": query result exceeds " + std::to_string(kMaxQueryBytes >> 20) +
+                       " MiB (select fewer rows or columns)");
+    t.rows.push_back(std::move(row));
+    t.types.push_back(std::move(types));
   }
-  if (!any) throw InputError(path_ + ": SQL error: empty statement");
-  return table;
+  return t;
 }
 
 std::vector<StudySummary> Database::study_summaries() {

@@ -19,6 +19,18 @@ inline constexpr int kSchemaVersion = 1;
 inline constexpr const char* kApplication = "motopt";
 /// How long a statement waits for another connection's lock before giving up, ms.
 inline constexpr int kBusyTimeoutMs = 5000;
+/// `motopt query --timeout` default, s: far above any query of a study's database, and a bound
+/// on a runaway one (a recursive CTE without end).
+inline constexpr double kDefaultQueryTimeout = 60.0;
+/// `motopt query --max-rows` default: 1000× the largest study in studies/, and a bound on memory.
+inline constexpr int64_t kDefaultQueryMaxRows = 1'000'000;
+/// A query's result is held in memory before it is printed (column widths): at most this many
+/// bytes, counting 48 bytes of bookkeeping per value.
+inline constexpr int64_t kMaxQueryBytes = int64_t{1} << 30;
+/// Longest string or BLOB a read-only connection builds (SQLITE_LIMIT_LENGTH), bytes: ~1000× the
+/// largest value motopt stores (a trajectory's multipliers), so `printf('%.*c', 1e9, 'x')` cannot
+/// take a gigabyte.
+inline constexpr int kMaxValueBytes = 64 << 20;
 
 /// SQLite's storage class of a query value.
 enum class ValueType { kNull, kInteger, kReal, kText, kBlob };
@@ -63,13 +75,25 @@ struct StoredCase {
   std::optional<Trajectory> trajectory;
 };
 
+/// kReadOnly: query, show, export (SQLITE_OPEN_READONLY; never creates a file, never writes).
+/// kWrite: the runner (creates the file and the schema when missing, WAL journal).
+enum class Access { kReadOnly, kWrite };
+
+/// Bounds on one Database::query.
+struct QueryLimits {
+  double timeout = kDefaultQueryTimeout;  // s of wall-clock, > 0
+  int64_t max_rows = kDefaultQueryMaxRows;
+};
+
 class Database {
  public:
-  /// Opens (creating it when `create`) a motopt database. Throws InputError naming the file for a
-  /// file that is not SQLite or is corrupt, a database of another application or schema version,
-  /// or one locked by another process (after a 5 s busy timeout). Tables are only ever created in
-  /// a new or empty file: a foreign database is never modified.
-  static Database open(const std::string& path, bool create);
+  /// Opens a motopt database. Throws InputError naming the file for a missing file (kReadOnly), a
+  /// directory, a file that is not SQLite or is corrupt, a database of another application or
+  /// schema version, or one locked by another process (after a 5 s busy timeout). Tables are only
+  /// ever created (kWrite) in a new or empty file: a foreign database is never modified.
+  /// kReadOnly leaves no -wal/-shm behind that was not there, and reads a WAL database in a
+  /// read-only directory (see schema.md).
+  static Database open(const std::string& path, Access access);
   ~Database();
   Database(Database&&) noexcept;
   Database& operator=(Database&&) noexcept;
@@ -78,7 +102,9 @@ class Database {
 
   const std::string& path() const { return path_; }
 
-  /// Records a run of a study (file text, motopt version, git commit, host, start time); returns its id.
+  /// Records a run of a study (file text, motopt version, git commit, host, start time); returns its
+  /// id. A study already recorded with the same name, file, text and cases (study index → hash) is
+  /// reused: its id is returned and nothing is written.
   int64_t begin_study(const study::Study& s);
   /// Registers the study's cases (idempotent by hash; a case already present keeps its status and
   /// results), adds a column per swept field to `cases`, and links the cases to the study.
@@ -103,9 +129,14 @@ class Database {
   /// The stored optimum of a done case (x and multipliers), for warm starts.
   std::optional<solver::WarmStart> warm_start(const std::string& hash);
 
-  /// Runs any SQL (read-only is the user's business) and returns the rows of its last statement.
-  /// Throws InputError with SQLite's message on bad SQL.
-  QueryTable query(const std::string& sql);
+  /// Runs one read-only statement (SELECT or WITH … SELECT; a trailing ';' and comments are fine)
+  /// and returns its rows. Throws InputError naming the file for bad SQL, a second statement, a
+  /// statement that could write or that needs more than SELECT, READ, FUNCTION and RECURSIVE (plus
+  /// the schema pragmas table_info, table_xinfo, index_list, index_info, index_xinfo and
+  /// foreign_key_list, statement or table-valued function): ATTACH, other PRAGMAs, transactions,
+  /// VACUUM, load_extension, … are refused. Also throws past `max_rows` rows, kMaxQueryBytes or
+  /// `timeout`. The same on a kWrite connection: writes go through the methods above.
+  QueryTable query(const std::string& sql, const QueryLimits& limits = {});
 
   /// Every study run, oldest first, with counts and statistics of its cases.
   std::vector<StudySummary> study_summaries();
@@ -116,8 +147,11 @@ class Database {
  private:
   Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
   void ensure_swept_columns(const study::Study& s);
+  void close();
   sqlite3* db_ = nullptr;
   std::string path_;
+  /// kReadOnly: remove on close the -wal and -shm our connection created (see close()).
+  bool remove_sidecars_ = false;
 };
 
 }  // namespace motopt::store
