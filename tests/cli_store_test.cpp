@@ -2,6 +2,7 @@
 // tests fill through the store API: output formats, the summary, a resampled stored case, and one
 // line on stderr with exit code 2 for bad SQL, unknown cases and files that are not ours.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,8 +10,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sqlite3.h>
 #include <sstream>
 #include <string>
 
@@ -18,6 +21,7 @@
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 #include "store/database.hpp"
+#include "store/runner_lock.hpp"
 #include "study/study.hpp"
 
 namespace motopt {
@@ -28,6 +32,7 @@ namespace fs = std::filesystem;
 using test::expect_one_line_error;
 using test::run_motopt;
 using test::RunResult;
+using test::shell_quote;
 using test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
@@ -265,6 +270,238 @@ TEST_F(CliStoreTest, AnalysisScriptsDrawFiguresFromADatabase) {
   python("plot_filmstrip.py " + kick_db + " 1 --frames 3 --trace LLEG_LINK5 --motopt '" MOTOPT_BINARY "' --out " + out +
          "/film.png");
   EXPECT_TRUE(fs::exists(fs::path(out) / "film.png"));
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// A database is never changed by query, show or export
+
+/// Every file in `dir` with its bytes.
+std::map<std::string, std::string> files_in(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out[e.path().string()] = slurp(e.path());
+  return out;
+}
+
+TEST_F(CliStoreTest, QueryRefusesEveryStatementThatIsNotOneReadOnlySelect) {
+  fill_fake_database();
+  const std::string other = (dir_ / "other.sqlite").string(), copy = (dir_ / "copy.sqlite").string();
+  const std::vector<std::string> hostile = {
+      "DROP TABLE iterations",
+      "DELETE FROM cases",
+      "UPDATE cases SET status = 'pending'",
+      "INSERT INTO meta VALUES ('x', 'y')",
+      "SELECT 1; DELETE FROM cases",
+      "SELECT 1; SELECT 2",
+      "ATTACH DATABASE '" + other + "' AS other",
+      "ATTACH DATABASE '" + other + "' AS other; DELETE FROM other.t",
+      "DETACH DATABASE main",
+      "VACUUM",
+      "VACUUM INTO '" + copy + "'",
+      "PRAGMA user_version = 5",
+      "PRAGMA journal_mode = DELETE",
+      "PRAGMA wal_checkpoint(TRUNCATE)",
+      "CREATE TABLE t (a)",
+      "CREATE TEMP TABLE t (a)",
+      "BEGIN; DELETE FROM cases; COMMIT",
+      "BEGIN",
+      "REINDEX",
+      "ANALYZE",
+      "SELECT load_extension('libm.so.6')",
+      "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) DELETE FROM cases",
+  };
+  const auto before = files_in(dir_);
+  for (const auto& sql : hostile) {
+    SCOPED_TRACE(sql);
+    std::string quoted;  // the SQL as one shell word
+    for (char c : sql) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    expect_one_line_error(run_motopt("query " + db_path_ + " '" + quoted + "'"), db_path_ + ": ");
+    EXPECT_EQ(files_in(dir_), before);  // the database's bytes, and no -wal, -shm, -journal, copy
+  }
+  const RunResult ok = run_motopt("query " + db_path_ + " \"SELECT count(*) AS n FROM cases; -- done\"");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_EQ(lines_of(ok.out).at(2), "3");
+  EXPECT_EQ(files_in(dir_), before);
+}
+
+TEST_F(CliStoreTest, QueryTimeoutAndRowLimitAreOneLineErrors) {
+  fill_fake_database();
+  const std::string endless =
+      " \"WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT count(*) FROM c\"";
+  expect_one_line_error(run_motopt("query " + db_path_ + endless + " --timeout 0.3"),
+                        db_path_ + ": query stopped after the 0.3 s limit (--timeout)");
+  expect_one_line_error(run_motopt("query " + db_path_ + " \"SELECT * FROM cases\" --max-rows 2"),
+                        db_path_ + ": query returns more than 2 rows (--max-rows");
+  const RunResult three = run_motopt("query " + db_path_ + " \"SELECT id FROM cases\" --max-rows 3 --format csv");
+  ASSERT_EQ(three.exit_code, 0) << three.err;
+  EXPECT_EQ(lines_of(three.out).size(), 4u);
+  expect_one_line_error(run_motopt("query " + db_path_ + " \"SELECT 1\" --timeout 0"), "--timeout");
+  expect_one_line_error(run_motopt("query " + db_path_ + " \"SELECT 1\" --max-rows 0"), "--max-rows");
+  const RunResult help = run_motopt("query --help");
+  EXPECT_NE(help.out.find("--timeout"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("--max-rows"), std::string::npos) << help.out;
+}
+
+/// Runs `PREFIX motopt ARGS` as run_motopt does (PREFIX: e.g. a command that drops privileges).
+RunResult run_motopt_under(const std::string& prefix, const std::string& args) {
+  const fs::path err = fs::temp_directory_path() / ("motopt_cli_store_under_" + std::to_string(::getpid()));
+  const std::string cmd = "cd " + shell_quote(MOTOPT_SOURCE_DIR) + " && " + prefix + " " + shell_quote(MOTOPT_BINARY) +
+                          " " + args + " >" + shell_quote(err.string() + ".out") + " 2>" +
+                          shell_quote(err.string() + ".err") + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(err.string() + ".out");
+  r.err = slurp(err.string() + ".err");
+  fs::remove(err.string() + ".out");
+  fs::remove(err.string() + ".err");
+  return r;
+}
+
+/// A WAL database with no -wal and no -shm (its writer closed it), file 0444 in a folder 0555:
+/// SQLite cannot make the -shm a WAL reader needs. Root ignores permissions, so as root motopt runs
+/// under setpriv without the capabilities that override them.
+TEST_F(CliStoreTest, ReadOnlyDatabaseInAReadOnlyFolderCanBeQueriedShownAndExported) {
+  std::string prefix;
+  if (::geteuid() == 0) {
+    if (std::system("setpriv --bounding-set=-dac_override,-dac_read_search -- true >/dev/null 2>&1") != 0)
+      GTEST_SKIP() << "root, and setpriv cannot drop CAP_DAC_OVERRIDE here";
+    prefix = "setpriv --bounding-set=-dac_override,-dac_read_search --";
+  }
+  const fs::path ro = dir_ / "ro";
+  fs::create_directories(ro);
+  const std::string db = (ro / "kick.sqlite").string();
+  const KickCase k = store_kick_case(dir_, db);
+  ASSERT_FALSE(fs::exists(db + "-wal"));
+  ::chmod(db.c_str(), 0444);
+  ::chmod(ro.c_str(), 0555);
+  const std::string probe = prefix + " touch " + shell_quote((ro / "probe").string()) + " 2>/dev/null";
+  ASSERT_NE(std::system(probe.c_str()), 0) << "the folder is writable: the test would prove nothing";
+  const std::string before = slurp(db);
+
+  const RunResult q = run_motopt_under(prefix, "query " + db + " \"SELECT status FROM cases\" --format csv");
+  EXPECT_EQ(q.exit_code, 0) << q.err;
+  EXPECT_EQ(q.out, "status\ndone\n");
+  const RunResult show = run_motopt_under(prefix, "show " + db);
+  EXPECT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_NE(show.out.find("1 study, 1 case (1 done)"), std::string::npos) << show.out;
+  const std::string csv = (dir_ / "t.csv").string();
+  const RunResult ex = run_motopt_under(prefix, "export " + db + " 1 --csv " + csv);
+  EXPECT_EQ(ex.exit_code, 0) << ex.err;
+  EXPECT_TRUE(fs::exists(csv));
+  expect_one_line_error(run_motopt_under(prefix, "query " + db + " \"DELETE FROM cases\""), db + ": query refused");
+  EXPECT_EQ(slurp(db), before);
+  EXPECT_EQ(std::vector<fs::path>(fs::directory_iterator(ro), fs::directory_iterator()).size(), 1u);
+  ::chmod(ro.c_str(), 0755);
+  (void)k;
+}
+
+TEST_F(CliStoreTest, FilesThatAreNoResultsDatabaseAreRefusedUnchangedByEveryCommand) {
+  // Each file in its own folder, to see that nothing appears next to it.
+  auto in_dir = [&](const std::string& name) {
+    fs::create_directories(dir_ / name);
+    return (dir_ / name / (name + ".sqlite")).string();
+  };
+  std::vector<std::pair<std::string, std::string>> files;  // path, phrase
+  files.emplace_back(in_dir("missing"), "no such results database");
+  const std::string folder = in_dir("folder");
+  fs::create_directories(folder);
+  files.emplace_back(folder, "is a directory");
+  const std::string empty = in_dir("empty");
+  std::ofstream(empty).close();
+  files.emplace_back(empty, "not a motopt results database (empty file)");
+  const std::string text = in_dir("text");
+  std::ofstream(text) << "name = \"not a database\"\n";
+  files.emplace_back(text, "not a motopt results database");
+  const std::string truncated = in_dir("truncated");
+  {
+    store_kick_case(dir_ / "truncated", truncated);
+    const std::string full = slurp(truncated);
+    std::ofstream(truncated, std::ios::binary | std::ios::trunc) << full.substr(0, full.size() / 2);
+  }
+  files.emplace_back(truncated, "not a motopt results database");
+  const std::string header = in_dir("header");  // the first 100 bytes of one: a header, no pages
+  {
+    store_kick_case(dir_ / "header", header);
+    const std::string full = slurp(header);
+    std::ofstream(header, std::ios::binary | std::ios::trunc) << full.substr(0, 100);
+  }
+  files.emplace_back(header, "not a motopt results database");
+  for (const char* mode : {"DELETE", "WAL"}) {
+    const std::string foreign = in_dir(std::string("foreign_") + mode);
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(foreign.c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw,
+                           (std::string("PRAGMA journal_mode = ") + mode +
+                            "; CREATE TABLE notes (a TEXT); INSERT INTO notes VALUES ('mine');")
+                               .c_str(),
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(raw);
+    files.emplace_back(foreign, "not a motopt results database");
+  }
+  const std::string v2 = in_dir("v2");
+  {
+    store::Database db = store::Database::open(v2, store::Access::kWrite);
+  }
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(v2.c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw, "UPDATE meta SET value = '2' WHERE key = 'schema_version'", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  files.emplace_back(v2, "schema version 2, this motopt reads 1");
+
+  const std::string csv = (dir_ / "t.csv").string();
+  for (const auto& [path, phrase] : files) {
+    SCOPED_TRACE(path);
+    const fs::path folder_of = fs::path(path).parent_path();
+    const auto before = files_in(folder_of);
+    for (const std::string& cmd : {"query " + path + " \"SELECT 1\"", "show " + path, "export " + path + " 1 --csv " + csv}) {
+      SCOPED_TRACE(cmd);
+      expect_one_line_error(run_motopt(cmd), path + ": " + phrase);
+      EXPECT_EQ(files_in(folder_of), before);
+    }
+  }
+  EXPECT_FALSE(fs::exists(csv));
+}
+
+// ---------------------------------------------------------------------------------------------
+// One runner per database
+
+const std::string kTwo = "tests/data/studies/ci-two.toml";
+
+TEST_F(CliStoreTest, RunRefusesADatabaseInUseWhateverPathNamesIt) {
+  fill_fake_database();
+  fs::create_symlink(db_path_, dir_ / "link.sqlite");
+  fs::create_hard_link(db_path_, dir_ / "hard.sqlite");
+  const std::string dirname = dir_.filename().string();
+  const auto before = slurp(db_path_);
+  const store::RunnerLock held(db_path_);  // as a running `motopt run` holds it
+  for (const std::string& path :
+       {db_path_, (dir_ / "link.sqlite").string(), (dir_ / "hard.sqlite").string(), (dir_ / "." / "r.sqlite").string(),
+        (dir_ / ".." / dirname / "r.sqlite").string()}) {
+    SCOPED_TRACE(path);
+    expect_one_line_error(run_motopt("run " + kTwo + " --jobs 1 --quiet --db " + shell_quote(path)),
+                          path + ": another motopt run is writing this database");
+  }
+  EXPECT_EQ(slurp(db_path_), before);
+  EXPECT_FALSE(fs::exists(db_path_ + ".lock"));
+}
+
+TEST_F(CliStoreTest, RunDatabasePathsThatCannotBeUsedAreOneLineErrors) {
+  std::ofstream(dir_ / "plain") << "a file\n";
+  const std::string under_file = (dir_ / "plain" / "r.sqlite").string();
+  expect_one_line_error(run_motopt("run " + kTwo + " --jobs 1 --quiet --db " + shell_quote(under_file)),
+                        under_file + ": cannot create its folder");
+  fs::create_directories(dir_ / "d.sqlite");
+  const std::string folder = (dir_ / "d.sqlite").string();
+  expect_one_line_error(run_motopt("run " + kTwo + " --jobs 1 --quiet --db " + shell_quote(folder)),
+                        folder + ": is a directory");
+  EXPECT_EQ(slurp(dir_ / "plain"), "a file\n");
+  EXPECT_TRUE(fs::is_empty(dir_ / "d.sqlite"));
 }
 
 }  // namespace

@@ -957,8 +957,16 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
   if (!(limits.timeout > 0) || !std::isfinite(limits.timeout))
     throw InputError("--timeout: must be a positive number of seconds");
   if (limits.max_rows < 1) throw InputError("--max-rows: must be ≥ 1");
-  const std::string refuse = path_ + ": query refused: only one read-only statement (SELECT or WITH … SELECT) runs; ";
   QueryGuard guard;
+  auto refused = [&](const std::string& why) {
+    return InputError(path_ + ": query refused: " + why + " (query runs one read-only SELECT or WITH … SELECT)");
+  };
+  // "DROP is not a read-only SELECT", "SELECT needs function load_extension".
+  auto denied = [&](const char* sql) {
+    const std::string k = first_keyword(sql);
+    return refused(k == "SELECT" || k == "WITH" || k == "VALUES" ? k + " needs " + guard.refused
+                                                                   : k + " is not a read-only SELECT");
+  };
   guard.deadline = std::chrono::steady_clock::now() +
                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                        std::chrono::duration<double>(std::min(limits.timeout, 1e9)));
@@ -976,10 +984,11 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
   using Stmt = std::unique_ptr<sqlite3_stmt, int (*)(sqlite3_stmt*)>;
   auto prepare = [&](const char*& next, const char* end) -> Stmt {
     sqlite3_stmt* raw = nullptr;
+    const char* start = next;
     const int rc = sqlite3_prepare_v2(db_, next, static_cast<int>(end - next), &raw, &next);
     Stmt s(raw, sqlite3_finalize);
     if (rc == SQLITE_OK) return s;
-    if (!guard.refused.empty()) throw InputError(refuse + "this one needs " + guard.refused);
+    if (!guard.refused.empty()) throw denied(start);
     if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED || (rc & 0xff) == SQLITE_CORRUPT ||
         (rc & 0xff) == SQLITE_NOTADB)
       fail(db_, rc, path_, "query");
@@ -991,7 +1000,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
   while (!stmt && next < end) stmt = prepare(next, end);  // skips whitespace, comments and ';'
   if (!stmt) throw InputError(path_ + ": SQL error: empty statement");
   if (!sqlite3_stmt_readonly(stmt.get()))
-    throw InputError(refuse + "this one writes (" + first_keyword(sqlite3_sql(stmt.get())) + ")");
+    throw refused(first_keyword(sqlite3_sql(stmt.get())) + " is not a read-only SELECT");
   while (next < end) {
     bool second = false;
     try {
@@ -999,7 +1008,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
     } catch (const InputError&) {
       second = true;  // whatever follows, it is a second statement
     }
-    if (second) throw InputError(refuse + "a second statement follows the first");
+    if (second) throw refused("a second statement follows the first");
   }
 
   sqlite3_stmt* raw = stmt.get();
@@ -1013,7 +1022,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
     if (step != SQLITE_ROW) {
       if (guard.timed_out)
         throw InputError(path_ + ": query stopped after the " + shortest(limits.timeout) + " s limit (--timeout)");
-      if (!guard.refused.empty()) throw InputError(refuse + "this one needs " + guard.refused);
+      if (!guard.refused.empty()) throw denied(sqlite3_sql(raw));
       if ((step & 0xff) == SQLITE_BUSY || (step & 0xff) == SQLITE_LOCKED || (step & 0xff) == SQLITE_CORRUPT ||
           (step & 0xff) == SQLITE_NOTADB)
         fail(db_, step, path_, "query");
