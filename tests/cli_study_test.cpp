@@ -524,7 +524,7 @@ TEST(CliRunTest, SecondRunOnTheSameDatabaseSolvesNothing) {
   EXPECT_EQ(after, before);  // same rowids, energies, iterations, x, attempts
   for (const auto& [hash, c] : after) EXPECT_NE(c.results_rowid, "NULL") << hash;
   EXPECT_EQ(count(d1.db, "SELECT count(*) FROM results"), 4);
-  EXPECT_EQ(count(d1.db, "SELECT count(*) FROM studies"), studies + 1);  // the run itself is recorded
+  EXPECT_EQ(count(d1.db, "SELECT count(*) FROM studies"), studies);  // the same study again: no duplicate row
 }
 
 TEST(CliRunTest, TwoWorkersGiveTheResultsOfOneBitForBit) {

@@ -63,8 +63,7 @@ void write_result_json(const std::string& path, const problem::Case& c, const Mo
 }
 
 void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s) {
-  std::vector<int> order(model.nq);
-  for (int k = 0; k < model.nq; ++k) order[k] = k;
+  const std::vector<int>& order = model.urdf_joint_order;
   out << "t [s]";
   for (const auto& [prefix, unit] : {std::pair{"q_", "rad"}, {"qd_", "rad/s"}, {"qdd_", "rad/s^2"}, {"u_", "N.m"}})
     for (int k : order) out << "," << prefix << model.joint_names[k] << " [" << unit << "]";

@@ -46,6 +46,7 @@ struct Model {
   int nq = 0;
 
   std::vector<std::string> joint_names;  // model order
+  std::vector<int> urdf_joint_order;     // the model indices of the joints in the URDF file's order
   std::vector<int> parent;               // parent body of body k, −1 = root
   std::vector<Pose> X_parent_joint;      // constant part of X_parent_k
   std::vector<Vector3> axis;             // unit axis in the joint frame, reversal folded in

@@ -277,6 +277,7 @@ Summary check_urdf_text(const std::string& file, const std::string& text) {
     parent_joint[info.child] = static_cast<int>(joints.size());
     joint_of_name[name] = static_cast<int>(joints.size());
     joints.push_back(std::move(info));
+    sum.joint_order.push_back(name);
   }
 
   // With one parent per link, the links form a tree iff exactly one has no parent and every link

@@ -5,6 +5,7 @@
 // is checked here (syntax, count, finiteness, magnitude), and so is the link/joint tree, so that
 // urdfdom and the loader only ever see a valid tree of bounded size.
 #include <string>
+#include <vector>
 
 #include "model/limits.hpp"
 
@@ -14,6 +15,7 @@ namespace motopt::urdf_check {
 struct Summary {
   int links = 0;
   int joints = 0;
+  std::vector<std::string> joint_order;  // every joint's name, in the file's order
 };
 
 /// Checks the URDF text read from `file`; throws InputError "FILE:LINE: element: problem" naming

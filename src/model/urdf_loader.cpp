@@ -372,6 +372,9 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
     model.uv[k] = joint_data[k][5];
     model.joint_by_name[model.joint_names[k]] = k;
   }
+  for (const std::string& j : summary.joint_order)
+    if (const auto it = model.joint_by_name.find(j); it != model.joint_by_name.end())
+      model.urdf_joint_order.push_back(it->second);
 
   for (const auto& [link, rep] : rep_of) {
     LinkFrame f;
