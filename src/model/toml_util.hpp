@@ -1,9 +1,13 @@
 #pragma once
 // Strict reading of TOML tables with toml++: every error names the file, the line and the dotted
 // key. Shared by the actuator sidecar (model), case files (problem) and study files (study).
+#include <charconv>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -27,15 +31,27 @@ inline InputError syntax_error(const std::string& path, const toml::parse_error&
                     ": TOML syntax error: " + std::string(e.description()));
 }
 
-/// Parses a TOML file; a syntax error becomes InputError "FILE:LINE:COL: message".
-inline toml::table parse_file(const std::string& path) {
-  try {
-    return toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    if (std::string(e.description()).find("could not be opened") != std::string::npos)
-      throw InputError(path + ": cannot open file");
-    throw syntax_error(path, e);
+/// Largest input file read (cases, studies, sidecars are a few kB): /dev/zero must not exhaust memory.
+inline constexpr std::size_t kMaxInputFileBytes = 64u << 20;
+
+/// The whole text of `path`; a missing or unreadable file, a directory, or more than
+/// kMaxInputFileBytes is an InputError naming it. Pipes are read (motopt solve <(…)).
+inline std::string read_text_file(const std::string& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) throw InputError(path + ": cannot open file (no such file)");
+  if (std::filesystem::is_directory(st)) throw InputError(path + ": cannot open file (it is a directory)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open file (not readable)");
+  std::string text;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    text.append(buf, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxInputFileBytes)
+      throw InputError(path + ": larger than " + std::to_string(kMaxInputFileBytes >> 20) + " MiB, not an input file");
   }
+  if (in.bad()) throw InputError(path + ": cannot read file");
+  return text;
 }
 
 /// Parses TOML text read from `path` (nodes remember `path` and their lines); a syntax error
@@ -46,6 +62,14 @@ inline toml::table parse_text(const std::string& text, const std::string& path) 
   } catch (const toml::parse_error& e) {
     throw syntax_error(path, e);
   }
+}
+
+/// Parses a TOML file: unreadable (read_text_file), a syntax error "FILE:LINE:COL: message", or
+/// no key at all (an empty file: every motopt file needs some) are InputErrors naming it.
+inline toml::table parse_file(const std::string& path) {
+  toml::table t = parse_text(read_text_file(path), path);
+  if (t.empty()) throw InputError(path + ": empty file (no TOML keys)");
+  return t;
 }
 
 /// Rejects keys of `table` not in `allowed`.
@@ -80,21 +104,38 @@ inline double get_number_or(const std::string& file, const toml::table& t, const
   return t.contains(key) ? get_number(file, t, prefix, key) : fallback;
 }
 
-inline long long get_integer(const std::string& file, const toml::table& t, const std::string& prefix,
-                             const std::string& key) {
-  const toml::node* n = t.get(key);
-  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing");
-  if (auto i = n->as_integer()) return i->get();
-  if (auto d = n->as_floating_point()) {
-    const double x = d->get();
-    if (std::isfinite(x) && x == std::floor(x) && std::fabs(x) < 1e15) return static_cast<long long>(x);
-  }
-  throw InputError(where(file, n, prefix + key) + ": expected an integer");
+/// Shortest text that reads back as `x` ("1e+300", "0.1", "nan").
+inline std::string number_text(double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
 }
 
-inline long long get_integer_or(const std::string& file, const toml::table& t, const std::string& prefix,
-                                const std::string& key, long long fallback) {
-  return t.contains(key) ? get_integer(file, t, prefix, key) : fallback;
+/// An integer in [lo, hi], range-checked on the file's 64-bit value before it is narrowed to int
+/// (a float with an integral value, such as 7.0, is accepted). Throws naming the key otherwise:
+/// "FILE:LINE: key 'motion.npj': must be an integer in [6, 200], got 4294967303".
+inline int get_int_in(const std::string& file, const toml::table& t, const std::string& prefix,
+                      const std::string& key, int lo, int hi) {
+  const toml::node* n = t.get(key);
+  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing");
+  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  std::string got;
+  if (auto i = n->as_integer()) {
+    if (i->get() >= lo && i->get() <= hi) return static_cast<int>(i->get());
+    got = std::to_string(i->get());
+  } else if (auto d = n->as_floating_point()) {
+    const double x = d->get();
+    if (x == std::floor(x) && x >= lo && x <= hi) return static_cast<int>(x);  // NaN fails every comparison
+    got = number_text(x);
+  } else {
+    throw InputError(where(file, n, prefix + key) + ": expected an integer in " + range);
+  }
+  throw InputError(where(file, n, prefix + key) + ": must be an integer in " + range + ", got " + got);
+}
+
+inline int get_int_in_or(const std::string& file, const toml::table& t, const std::string& prefix,
+                         const std::string& key, int lo, int hi, int fallback) {
+  return t.contains(key) ? get_int_in(file, t, prefix, key, lo, hi) : fallback;
 }
 
 inline std::string get_string(const std::string& file, const toml::table& t, const std::string& prefix,

@@ -2,7 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cctype>
+#include <charconv>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -14,6 +19,29 @@ namespace tu = toml_util;
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+static_assert(kMinDenseCheckRate * kMaxTf <= kMaxDenseCheckSamples, "the default dense check must fit its bound");
+
+/// Integer range of an Ipopt option: motopt's own limit for those it sets, else Ipopt's Index.
+std::pair<int, int> ipopt_int_range(const std::string& key) {
+  if (key == "max_iter") return {0, kMaxIterations};
+  if (key == "limited_memory_max_history") return {0, kMaxLbfgsHistory};
+  return {std::numeric_limits<int>::min(), std::numeric_limits<int>::max()};
+}
+
+/// An Ipopt option given as text that reads as a number (Ipopt converts it with strtod or
+/// strtol): finite, and an integer within ipopt_int_range.
+void check_ipopt_number_text(const std::string& file, const toml::node& v, const std::string& key,
+                             const std::string& text) {
+  if (text.empty()) return;
+  char* end = nullptr;
+  const double x = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size()) return;  // not a number: a string option such as "mumps"
+  if (!std::isfinite(x)) throw InputError(tu::where(file, &v, key) + ": not a finite number: '" + text + "'");
+  const auto [lo, hi] = ipopt_int_range(key.substr(key.rfind('.') + 1));
+  if (text.find_first_not_of("+-0123456789") == std::string::npos && (x < lo || x > hi))
+    throw InputError(tu::where(file, &v, key) + ": must be an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "], got " + text);
+}
 
 std::string resolve(const std::string& base_dir, const std::string& p) {
   if (p.empty()) return p;
@@ -173,14 +201,15 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
   if (const toml::table* t = optional_table(file, doc, "", "motion")) {
     const std::string p = "motion.";
     tu::check_keys(file, *t, p, {"npj", "tf", "tf_min", "tf_max", "tf_free", "initial_deg"});
-    c.npj = static_cast<int>(tu::get_integer_or(file, *t, p, "npj", c.npj));
-    require(c.npj >= 6 && c.npj <= 200, file, *t, p, "npj", "must be an integer in [6, 200] (point-to-point needs ≥ 6)");
+    c.npj = tu::get_int_in_or(file, *t, p, "npj", kMinNpj, kMaxNpj, c.npj);
     c.tf = tu::get_number_or(file, *t, p, "tf", c.tf);
     c.tf_free = tu::get_bool_or(file, *t, p, "tf_free", c.tf_free);
     c.tf_min = tu::get_number_or(file, *t, p, "tf_min", c.tf_free ? c.tf_min : c.tf);
     c.tf_max = tu::get_number_or(file, *t, p, "tf_max", c.tf_free ? c.tf_max : c.tf);
     require(c.tf > 0, file, *t, p, "tf", "must be > 0 s");
     require(c.tf_min > 0 && c.tf_min <= c.tf_max, file, *t, p, "tf_min", "must satisfy 0 < tf_min ≤ tf_max");
+    require(c.tf_max <= kMaxTf, file, *t, p, t->contains("tf_max") ? "tf_max" : "tf",
+            "must be ≤ " + tu::number_text(kMaxTf) + " s");
     require(!c.tf_free || (c.tf >= c.tf_min && c.tf <= c.tf_max), file, *t, p, "tf",
             "initial tf must lie in [tf_min, tf_max]");
     c.initial_deg = get_joint_map(file, *t, p, "initial_deg");
@@ -189,12 +218,10 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
   if (const toml::table* t = optional_table(file, doc, "", "discretization")) {
     const std::string p = "discretization.";
     tu::check_keys(file, *t, p, {"constraint_instants", "integration_points"});
-    c.constraint_instants = static_cast<int>(tu::get_integer_or(file, *t, p, "constraint_instants", c.constraint_instants));
-    require(c.constraint_instants >= 2 && c.constraint_instants <= 2000, file, *t, p, "constraint_instants",
-            "must be an integer in [2, 2000]");
-    c.integration_points = static_cast<int>(tu::get_integer_or(file, *t, p, "integration_points", c.integration_points));
-    require(c.integration_points >= 2 && c.integration_points <= 20000, file, *t, p, "integration_points",
-            "must be an integer in [2, 20000]");
+    c.constraint_instants =
+        tu::get_int_in_or(file, *t, p, "constraint_instants", 2, kMaxConstraintInstants, c.constraint_instants);
+    c.integration_points =
+        tu::get_int_in_or(file, *t, p, "integration_points", 2, kMaxIntegrationPoints, c.integration_points);
   }
 
   if (const toml::table* t = optional_table(file, doc, "", "constraints")) {
@@ -253,8 +280,9 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
     for_each_table(file, *t, p, "half_space", [&](const toml::table& e, const std::string& pe) {
       tu::check_keys(file, e, pe, {"link", "normal", "point"});
       HalfSpaceSpec h{tu::get_string(file, e, pe, "link"), get_vec3(file, e, pe, "normal"), get_vec3(file, e, pe, "point")};
-      require(h.normal.norm() > 1e-9, file, e, pe, "normal", "must be non-zero");
-      h.normal.normalize();
+      const double norm = h.normal.stableNorm();  // no overflow for huge components
+      require(norm > 1e-9, file, e, pe, "normal", "must be non-zero");
+      h.normal /= norm;
       c.half_spaces.push_back(h);
     });
     for_each_table(file, *t, p, "orientation", [&](const toml::table& e, const std::string& pe) {
@@ -288,12 +316,9 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
     c.hessian = tu::get_string_or(file, *t, p, "hessian", c.hessian);
     require(c.hessian == "lbfgs" || c.hessian == "exact" || c.hessian == "lbfgs-then-exact", file, *t, p, "hessian",
             "expected \"lbfgs\", \"exact\" or \"lbfgs-then-exact\"");
-    c.lbfgs_iterations = static_cast<int>(tu::get_integer_or(file, *t, p, "lbfgs_iterations", c.lbfgs_iterations));
-    require(c.lbfgs_iterations >= 0, file, *t, p, "lbfgs_iterations", "must be ≥ 0");
-    c.lbfgs_history = static_cast<int>(tu::get_integer_or(file, *t, p, "lbfgs_history", c.lbfgs_history));
-    require(c.lbfgs_history >= 1 && c.lbfgs_history <= 1000, file, *t, p, "lbfgs_history", "must be in [1, 1000]");
-    c.max_iter = static_cast<int>(tu::get_integer_or(file, *t, p, "max_iter", c.max_iter));
-    require(c.max_iter >= 0, file, *t, p, "max_iter", "must be ≥ 0");
+    c.lbfgs_iterations = tu::get_int_in_or(file, *t, p, "lbfgs_iterations", 0, kMaxIterations, c.lbfgs_iterations);
+    c.lbfgs_history = tu::get_int_in_or(file, *t, p, "lbfgs_history", 1, kMaxLbfgsHistory, c.lbfgs_history);
+    c.max_iter = tu::get_int_in_or(file, *t, p, "max_iter", 0, kMaxIterations, c.max_iter);
     c.tol = tu::get_number_or(file, *t, p, "tol", c.tol);
     require(c.tol > 0, file, *t, p, "tol", "must be > 0");
     c.constr_viol_tol = tu::get_number_or(file, *t, p, "constr_viol_tol", c.constr_viol_tol);
@@ -302,47 +327,111 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
     require(c.acceptable_tol > 0, file, *t, p, "acceptable_tol", "must be > 0");
     c.max_cpu_time = tu::get_number_or(file, *t, p, "max_cpu_time", c.max_cpu_time);
     require(c.max_cpu_time > 0, file, *t, p, "max_cpu_time", "must be > 0 s");
-    c.threads = static_cast<int>(tu::get_integer_or(file, *t, p, "threads", c.threads));
-    require(c.threads >= 1 && c.threads <= 256, file, *t, p, "threads", "must be in [1, 256]");
+    c.threads = tu::get_int_in_or(file, *t, p, "threads", 1, kMaxThreads, c.threads);
     c.dense_check_rate = tu::get_number_or(file, *t, p, "dense_check_rate", c.dense_check_rate);
-    require(c.dense_check_rate >= 1000.0, file, *t, p, "dense_check_rate", "must be ≥ 1000 Hz");
+    require(c.dense_check_rate >= kMinDenseCheckRate && c.dense_check_rate <= kMaxDenseCheckRate, file, *t, p,
+            "dense_check_rate",
+            "must be in [" + tu::number_text(kMinDenseCheckRate) + ", " + tu::number_text(kMaxDenseCheckRate) +
+                "] Hz, got " + tu::number_text(c.dense_check_rate));
+    // Each sample costs one evaluation of the path rows: bounded over the longest motion allowed
+    // ([motion] is read first; with the default rate kMaxTf keeps it within the bound).
+    require(c.dense_check_rate * c.tf_max <= kMaxDenseCheckSamples, file, *t, p, "dense_check_rate",
+            "dense_check_rate × motion.tf_max = " + tu::number_text(c.dense_check_rate * c.tf_max) +
+                " samples exceed " + tu::number_text(kMaxDenseCheckSamples));
     if (const toml::table* ip = optional_table(file, *t, p, "ipopt")) {
+      const std::string pi = p + "ipopt.";
       for (const auto& [k, v] : *ip) {
-        std::ostringstream s;
-        if (auto str = v.as_string()) s << str->get();
-        else if (auto i = v.as_integer()) s << i->get();
-        else if (auto d = v.as_floating_point()) s << d->get();
-        else if (auto b = v.as_boolean()) s << (b->get() ? "yes" : "no");
-        else throw InputError(tu::where(file, &v, p + "ipopt." + std::string(k.str())) + ": expected a string or number");
-        c.ipopt_options[std::string(k.str())] = s.str();
+        const std::string key(k.str());
+        std::string text;
+        if (auto str = v.as_string()) {
+          text = str->get();
+          // Ipopt reads a numeric option from this text (strtod, strtol): the checks below apply too.
+          check_ipopt_number_text(file, v, pi + key, text);
+        } else if (v.is_integer()) {
+          // Ipopt's integer options are 32-bit (Index); motopt's own limits hold for the ones it sets.
+          const auto [lo, hi] = ipopt_int_range(key);
+          text = std::to_string(tu::get_int_in(file, *ip, pi, key, lo, hi));
+        } else if (v.is_floating_point()) {
+          text = tu::number_text(tu::get_number(file, *ip, pi, key));
+        } else if (auto b = v.as_boolean()) {
+          text = b->get() ? "yes" : "no";
+        } else {
+          throw InputError(tu::where(file, &v, pi + key) + ": expected a string or number");
+        }
+        c.ipopt_options[key] = text;
       }
     }
   }
+
   c.resolved = to_table(c, urdf_given, act_given);
   return c;
 }
 
+namespace {
+
+struct KeyPart {
+  std::string name;
+  std::optional<size_t> index;
+};
+
+/// Splits a dotted key: bare TOML names joined by single dots, each with at most one [N].
+std::vector<KeyPart> split_key(const std::string& path, const std::string& origin) {
+  const auto bad = [&](const std::string& why) { return InputError(origin + ": bad key '" + path + "': " + why); };
+  if (path.empty()) throw InputError(origin + ": empty key");
+  std::vector<KeyPart> parts;
+  size_t i = 0;
+  while (true) {
+    KeyPart part;
+    const size_t begin = i;
+    while (i < path.size() && (std::isalnum(static_cast<unsigned char>(path[i])) || path[i] == '_' || path[i] == '-')) ++i;
+    part.name = path.substr(begin, i - begin);
+    if (part.name.empty()) {
+      if (i < path.size() && path[i] != '.' && path[i] != '[')
+        throw bad("character " + std::to_string(static_cast<unsigned char>(path[i])) +
+                  " is not allowed (names are letters, digits, '_' and '-')");
+      throw bad("empty name at position " + std::to_string(i + 1));
+    }
+    if (i < path.size() && path[i] == '[') {
+      const size_t close = path.find(']', i);
+      if (close == std::string::npos) throw bad("'[' without ']'");
+      const std::string digits = path.substr(i + 1, close - i - 1);
+      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
+        throw bad("an index is a non-negative decimal integer, got [" + digits + "]");
+      size_t index = 0;
+      const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), index);
+      if (r.ec != std::errc() || r.ptr != digits.data() + digits.size()) throw bad("index [" + digits + "] is too large");
+      part.index = index;
+      i = close + 1;
+    }
+    parts.push_back(std::move(part));
+    if (i == path.size()) return parts;
+    if (path[i] != '.') {
+      const unsigned char ch = static_cast<unsigned char>(path[i]);
+      throw bad(ch > 32 && ch < 127 ? std::string("unexpected '") + path[i] + "' at position " + std::to_string(i + 1)
+                                    : "character " + std::to_string(ch) + " is not allowed (names are letters, digits, '_' and '-')");
+    }
+    if (++i == path.size()) throw bad("ends with '.'");
+  }
+}
+
+/// Throws when a parsed override value holds a NaN or an infinity (also inside lists and tables).
+void require_finite(const toml::node& n, const std::string& origin) {
+  if (const auto* d = n.as_floating_point(); d && !std::isfinite(d->get()))
+    throw InputError(origin + ": not a finite number");
+  if (const auto* a = n.as_array())
+    for (const auto& e : *a) require_finite(e, origin);
+  if (const auto* t = n.as_table())
+    for (const auto& [k, v] : *t) require_finite(v, origin);
+}
+
+}  // namespace
+
 void set_path(toml::table& doc, const std::string& path, const toml::node& value, const std::string& origin) {
-  // Components: name or name[index], separated by '.'.
-  std::vector<std::string> parts;
-  std::stringstream ss(path);
-  for (std::string part; std::getline(ss, part, '.');) parts.push_back(part);
-  if (parts.empty() || path.empty()) throw InputError(origin + ": empty key");
+  const std::vector<KeyPart> parts = split_key(path, origin);
   toml::table* t = &doc;
   for (size_t i = 0; i < parts.size(); ++i) {
-    std::string name = parts[i];
-    std::optional<size_t> index;
-    if (auto lb = name.find('['); lb != std::string::npos) {
-      const auto rb = name.find(']', lb);
-      if (rb == std::string::npos || rb != name.size() - 1) throw InputError(origin + ": bad key '" + path + "'");
-      try {
-        index = std::stoul(name.substr(lb + 1, rb - lb - 1));
-      } catch (const std::exception&) {
-        throw InputError(origin + ": bad index in key '" + path + "'");
-      }
-      name = name.substr(0, lb);
-    }
-    if (name.empty()) throw InputError(origin + ": bad key '" + path + "'");
+    const std::string& name = parts[i].name;
+    const std::optional<size_t>& index = parts[i].index;
     const bool last = i + 1 == parts.size();
     if (index) {
       toml::array* arr = t->get_as<toml::array>(name);
@@ -371,25 +460,53 @@ void set_path(toml::table& doc, const std::string& path, const toml::node& value
 }
 
 void apply_override(toml::table& doc, const std::string& assignment, const std::string& origin) {
+  const std::string where = origin + " '" + assignment + "'";
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InputError(origin + ": expected key=value, got '" + assignment + "'");
+  if (eq == std::string::npos) throw InputError(where + ": expected KEY=VALUE");
+  if (eq == 0) throw InputError(where + ": empty key (expected KEY=VALUE)");
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
+  if (text.empty()) throw InputError(where + ": empty value (a string is written \"\" or as a bare word)");
   toml::table parsed;
   try {
-    parsed = toml::parse("v = " + text);
-  } catch (const toml::parse_error&) {
-    parsed = toml::table{{"v", text}};  // a bare word is a string
+    parsed = toml::parse("v = " + text + "\n");
+    if (parsed.size() != 1) throw InputError(where + ": the value is more than one TOML value");
+  } catch (const toml::parse_error& e) {
+    // A bare word is a string (--set robot.support_link=RLEG_LINK5): a letter or '_', '.', '/'
+    // first, then no blank, control character, quote, bracket or '='. Anything else was meant as
+    // TOML, e.g. a number too large for a double (1e999) or a malformed list.
+    const unsigned char first = static_cast<unsigned char>(text[0]);
+    const bool bare = (std::isalpha(first) || first == '_' || first == '.' || first == '/' || first >= 128) &&
+                      std::none_of(text.begin(), text.end(), [](char ch) {
+                        const unsigned char u = static_cast<unsigned char>(ch);
+                        return u <= 32 || u == 127 || std::strchr("\"'[]{}=#,", ch) != nullptr;
+                      });
+    char* end = nullptr;
+    const double x = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() + text.size())  // a number TOML does not read: "1e999", "Infinity", "1."
+      throw InputError(where + (std::isfinite(x) ? ": not a TOML number: " + std::string(e.description())
+                                                 : std::string(": not a finite number")));
+    if (!bare) throw InputError(where + ": not a TOML value: " + std::string(e.description()));
+    parsed = toml::table{{"v", text}};
   }
-  set_path(doc, key, *parsed.get("v"), origin + " '" + assignment + "'");
+  require_finite(*parsed.get("v"), where);
+  set_path(doc, key, *parsed.get("v"), where);
 }
 
 Case load_case(const std::string& path, const std::vector<std::string>& overrides) {
-  toml::table doc = toml_util::parse_file(path);
+  toml::table doc = toml_util::parse_file(path);  // in place: toml++ copies lose the lines errors cite
   for (const auto& o : overrides) apply_override(doc, o, "--set");
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return parse_case(doc, path, dir);
+  try {
+    return parse_case(doc, path, dir);
+  } catch (const InputError& e) {
+    if (overrides.empty()) throw;
+    parse_case(toml_util::parse_file(path), path, dir);  // the file's own error, if it has one
+    // Otherwise the overrides (together: one may need another) made the case invalid.
+    std::string given;
+    for (const auto& o : overrides) given += (given.empty() ? "--set '" : " --set '") + o + "'";
+    throw InputError(given + ": " + e.what());
+  }
 }
 
 }  // namespace motopt::problem

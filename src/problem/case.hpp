@@ -14,6 +14,20 @@ namespace motopt::problem {
 
 enum class Criterion { kEnergy, kTorqueSquared };
 
+// Limits on the sizes a case may ask for, so that a typo cannot exhaust memory or time; checked
+// when the case is parsed (documented in studies/kick.toml and README.md).
+inline constexpr int kMinNpj = 6;                      // a point-to-point cubic B-spline needs ≥ 6 control points
+inline constexpr int kMaxNpj = 200;                    // 200 × 30 joints = 6,000 variables, far past any gain
+inline constexpr int kMaxConstraintInstants = 2001;    // 1 ms over 2 s; each adds ~90 rows, ~2,500 Jacobian entries (~1 GB at the limit)
+inline constexpr int kMaxIntegrationPoints = 10001;    // each keeps its instant's RNEA derivative matrices (~80 kB on HRP-2)
+inline constexpr double kMaxTf = 600.0;                // s: a motion of a robot, not a schedule
+inline constexpr double kMinDenseCheckRate = 1000.0;   // Hz: the check is at least as fine as 1 ms
+inline constexpr double kMaxDenseCheckRate = 1e5;      // Hz: 10 µs steps, far below any dynamics of the robot
+inline constexpr double kMaxDenseCheckSamples = 1e6;   // rate × tf_max: ~10 µs each, at most ~10 s per check
+inline constexpr int kMaxIterations = 100000;          // max_iter, lbfgs_iterations: result.json logs each iteration
+inline constexpr int kMaxLbfgsHistory = 1000;          // Ipopt stores 2 × history vectors and works O(history²) per iteration
+inline constexpr int kMaxThreads = 256;                // OpenMP threads of one solve
+
 struct PositionSpec {      // eq. (16): p_W_link(q(at·tf)) = position, on the chosen axes
   std::string link;
   double at = 0.0;         // s = t/tf ∈ [0, 1]
@@ -94,7 +108,7 @@ struct Case {
   double constr_viol_tol = 1e-6;
   double acceptable_tol = 1e-4;
   double max_cpu_time = 600.0;
-  int threads = 1;                 // OpenMP threads for the per-instant dynamics
+  int threads = 1;                 // OpenMP threads for the per-instant dynamics (changes no result: not hashed)
   double dense_check_rate = 1000.0;  // Hz
   std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
 
@@ -106,14 +120,18 @@ struct Case {
 /// against `base_dir`. Throws InputError.
 Case parse_case(const toml::table& doc, const std::string& file, const std::string& base_dir);
 
-/// Reads FILE, applies `key=value` overrides (TOML values; a bare word is a string) and parses.
+/// Reads FILE, applies `key=value` overrides (TOML values; a bare word such as RLEG_LINK5 is a
+/// string, a non-finite number is an error) and parses.
 Case load_case(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// Sets a dotted key (a.b.c, a.list[2].c) in a table to a TOML value given as text; throws
-/// InputError naming the override when the path does not exist or the value does not parse.
+/// InputError naming the override when the key is malformed, the path does not exist or the
+/// value is neither TOML nor a bare word, or holds a non-finite number.
 void apply_override(toml::table& doc, const std::string& assignment, const std::string& origin);
 
-/// Sets a dotted key to a node (used by the study expansion). Creates missing tables.
+/// Sets a dotted key to a node (used by the study expansion). Creates missing tables. A key is
+/// bare TOML names ([A-Za-z0-9_-]+) joined by single dots, each optionally followed by one
+/// decimal index [N] into an existing array; anything else is an InputError naming `origin`.
 void set_path(toml::table& doc, const std::string& path, const toml::node& value, const std::string& origin);
 
 }  // namespace motopt::problem

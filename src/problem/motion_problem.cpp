@@ -820,7 +820,13 @@ MotionProblem::Violations MotionProblem::violations(const double* x, double rate
   // Path families on a dense grid: the same rows at a scratch instant.
   const double tf_now = tf(x);
   const Eigen::MatrixXd P = params(x);
-  const int samples = std::max(2, static_cast<int>(std::ceil(tf_now * rate)) + 1);
+  // The case parser bounds rate · tf_max (kMaxDenseCheckSamples); Ipopt may end a bound relaxation
+  // (1e-8) past tf_max. Anything beyond is a bug, never a silently coarser check.
+  const double wanted = std::ceil(tf_now * rate) + 1.0;
+  if (!(rate > 0.0) || !(wanted <= kMaxDenseCheckSamples * (1.0 + 1e-6) + 2.0))
+    throw std::logic_error("dense check at " + std::to_string(rate) + " Hz over " + std::to_string(tf_now) +
+                           " s exceeds its bound of " + std::to_string(kMaxDenseCheckSamples) + " samples");
+  const int samples = std::max(2, static_cast<int>(wanted));
   std::vector<InstantState> scratch(1, InstantState(model_));
   InstantState& st = scratch[0];
   std::vector<Row> rows;

@@ -17,7 +17,8 @@ namespace motopt::study {
 namespace tu = toml_util;
 namespace {
 
-constexpr long long kDefaultMaxCases = 10000;
+constexpr int kDefaultMaxCases = 10000;
+constexpr double kMaxIntegerAxisValue = 9007199254740992.0;  // 2^53: integers exact in a double
 
 std::string hex128(const XXH128_hash_t& h) {
   char buf[33];
@@ -155,8 +156,7 @@ Study load_study(const std::string& path) {
   tu::check_keys(path, doc, "", {"name", "description", "base", "set", "max_cases", "grid"});
   st.name = tu::get_string_or(path, doc, "", "name", std::filesystem::path(path).stem().string());
   st.description = tu::get_string_or(path, doc, "", "description", "");
-  const long long max_cases = tu::get_integer_or(path, doc, "", "max_cases", kDefaultMaxCases);
-  if (max_cases < 1) throw InputError(tu::where(path, doc.get("max_cases"), "max_cases") + ": must be ≥ 1");
+  const int max_cases = tu::get_int_in_or(path, doc, "", "max_cases", 1, kMaxCases, kDefaultMaxCases);
   const std::string dir = std::filesystem::path(path).parent_path().string();
 
   // The base case: a file (its paths relative to itself) or an inline table (relative to the study).

@@ -6,7 +6,7 @@
 //   description = "..."
 //   base = "kick.toml"                   # a case file (relative to the study), or an inline [base] table
 //   set = { "motion.npj" = 7 }           # optional fixed changes to the base for every case
-//   max_cases = 1000                     # optional limit (default 10000)
+//   max_cases = 1000                     # optional limit (default 10000, at most kMaxCases)
 //   [[grid]]                             # one or more named grids, each a Cartesian product
 //   name = "ud"
 //   [grid.axes]                          # one axis per field: list, range, linspace or logspace
@@ -26,6 +26,10 @@
 #include "problem/case.hpp"
 
 namespace motopt::study {
+
+/// Most cases a study may expand to (max_cases ≤ this): each keeps its resolved TOML (~3 kB) in
+/// memory and in the database, and each is parsed and hashed before anything runs.
+inline constexpr int kMaxCases = 100000;
 
 /// One point of a grid: the fields it sets and the case they give.
 struct StudyCase {
