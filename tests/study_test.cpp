@@ -408,6 +408,18 @@ name = "base"
   for (size_t i = 0; i < s.cases.size(); ++i) EXPECT_EQ(again.cases[i].hash, s.cases[i].hash) << i;
 }
 
+TEST_F(StudyTest, AxisAtMaxCasesIsAcceptedAndOneMoreIsNot) {
+  const Study ok = load(study("max_cases = 3\n[[grid]]\nname = \"cr\"\n[grid.axes]\n\"friction.cr\" = { linspace = [1.0, 3.0, 3] }\n", "ok.toml"));
+  EXPECT_EQ(ok.cases.size(), 3u);
+  const std::string p = study("max_cases = 3\n[[grid]]\nname = \"cr\"\n[grid.axes]\n\"friction.cr\" = { range = [1.0, 4.0, 1.0] }\n", "four.toml");
+  try {
+    load_study(p);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("4 values exceed max_cases = 3"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(StudyTest, CiSmallHasFourDistinctCases) {
   const Study s = load("studies/ci-small.toml");
   ASSERT_EQ(s.cases.size(), 4u);
@@ -657,7 +669,27 @@ INSTANTIATE_TEST_SUITE_P(
                       Malformed{"unknown_axis_kind.toml", "friction.cr'", "unknown axis kind 'geomspace'", ""},
                       Malformed{"linspace_zero_count.toml", "friction.ud_scale'", "integer count ≥ 1", ""},
                       Malformed{"swept_twice.toml", "'friction.cr'", "twice", ""},
-                      Malformed{"set_unknown_field.toml", "motion.npjj", "unknown key", ":3:"}),
+                      Malformed{"set_unknown_field.toml", "motion.npjj", "unknown key", ":3:"},
+                      // Axis specs that would exhaust memory or give non-finite values (issue 9).
+                      Malformed{"range_tiny_step.toml", "'grid[0].axes.friction.cr'", "1000000000001 values exceed max_cases = 10000", ":7:"},
+                      Malformed{"range_overflowing_span.toml", "'grid[0].axes.friction.cr'", "inf values exceed max_cases", ":7:"},
+                      Malformed{"range_huge_integers.toml", "'grid[0].axes.motion.npj'", "beyond ±2^53", ":7:"},
+                      Malformed{"linspace_huge_count.toml", "'grid[0].axes.friction.ud_scale'", "1e+19 values exceed max_cases", ":7:"},
+                      Malformed{"logspace_overflow.toml", "'grid[0].axes.friction.cr'", "value 2 (10^400) is not a finite non-zero double", ":7:"},
+                      Malformed{"logspace_underflow.toml", "'grid[0].axes.friction.cr'", "value 0 (10^-400) is not a finite non-zero double", ":7:"},
+                      Malformed{"max_cases_huge.toml", "'max_cases'", "must be an integer in [1, 100000], got 4294967297", ":3:"},
+                      // A base that is not a case file.
+                      Malformed{"base_is_directory.toml", "'base'", "is a directory, not a case file", ":2:"},
+                      Malformed{"base_is_itself.toml", "'base'", "names the study file itself", ":2:"},
+                      Malformed{"base_is_study.toml", "'base'", "ci-two.toml is a study file, not a case file", ":2:"},
+                      Malformed{"base_is_empty.toml", "'base'", "empty.toml: empty file", ":2:"},
+                      Malformed{"empty.toml", "", "empty file", ""},
+                      // set and axis keys parsed strictly, their values checked as case keys.
+                      Malformed{"set_bad_key.toml", "'set.motion.npj.'", "bad key 'motion.npj.': ends with '.'", ":3:"},
+                      Malformed{"set_npj_wraps.toml", "'motion.npj'", "must be an integer in [6, 200], got 4294967303", ":3:"},
+                      Malformed{"axis_bad_index.toml", "axis 'constraints.position[1junk].at'", "got [1junk]", ""},
+                      Malformed{"axis_npj_wraps.toml", "(motion.npj = 4294967303)", "key 'motion.npj': must be an integer in [6, 200], got 4294967303", ":4:"},
+                      Malformed{"axis_nan.toml", "(friction.cr = nan)", "key 'friction.cr': not a finite number", ":4:"}),
     [](const ::testing::TestParamInfo<Malformed>& info) {
       std::string n = info.param.file.substr(0, info.param.file.find('.'));
       for (char& ch : n)
@@ -680,6 +712,16 @@ TEST(MalformedStudyLineTest, ErrorsInsideAGridNameTheLine) {
     } catch (const InputError& e) {
       EXPECT_EQ(std::string(e.what()).rfind(path + ":" + std::to_string(line) + ":", 0), 0u) << e.what();
     }
+  }
+}
+
+TEST(MalformedStudyFileTest, StudyFileThatIsADirectoryIsAnInputErrorNamingIt) {
+  const std::string path = kStudies;  // the data directory itself
+  try {
+    load_study(path);
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": cannot open file (it is a directory)");
   }
 }
 

@@ -46,12 +46,18 @@ std::string node_text(const toml::node& n) {
 }
 
 /// Values of one axis: a list, or {range = [start, stop, step]}, {linspace = [a, b, n]},
-/// {logspace = [a, b, n]} (10^a … 10^b).
+/// {logspace = [a, b, n]} (10^a … 10^b). The count is checked against `limit` (max_cases) in
+/// double before anything is allocated, and every value generated must be a finite double.
 std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, const toml::node& spec,
-                                                     const std::string& key, long long limit) {
+                                                     const std::string& key, int limit) {
   std::vector<std::shared_ptr<toml::node>> out;
   auto where = tu::where(file, &spec, key);
+  const auto too_many = [&](double count) {
+    if (!(count <= limit))  // also NaN
+      throw InputError(where + ": " + tu::number_text(count) + " values exceed max_cases = " + std::to_string(limit));
+  };
   if (const toml::array* a = spec.as_array()) {
+    too_many(static_cast<double>(a->size()));
     for (const auto& e : *a) {
       if (e.is_table() || e.is_array_of_tables()) throw InputError(where + ": axis values must be plain values");
       std::shared_ptr<toml::node> copy;
@@ -62,32 +68,41 @@ std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, co
     if (t->size() != 1) throw InputError(where + ": expected a list or one of {range, linspace, logspace}");
     const std::string kind(t->cbegin()->first.str());
     const std::string p = key + ".";
-    const auto v = tu::get_number_list(file, *t, p, kind);
+    if (kind != "range" && kind != "linspace" && kind != "logspace")
+      throw InputError(where + ": unknown axis kind '" + kind + "' (expected range, linspace or logspace)");
+    const auto v = tu::get_number_list(file, *t, p, kind);  // finite numbers
     if (kind == "range") {
       if (v.size() != 3 || v[2] == 0 || (v[1] - v[0]) / v[2] < 0)
         throw InputError(where + ": range = [start, stop, step] with a step of the direction of stop − start");
       const bool integers = std::all_of(v.begin(), v.end(), [](double x) { return x == std::floor(x); }) &&
                             t->get(kind)->as_array()->is_homogeneous(toml::node_type::integer);
-      const long long count = static_cast<long long>(std::floor((v[1] - v[0]) / v[2] + 1e-9)) + 1;
-      if (count > limit) throw InputError(where + ": " + std::to_string(count) + " values exceed max_cases = " + std::to_string(limit));
+      if (integers && (std::abs(v[0]) > kMaxIntegerAxisValue || std::abs(v[1]) > kMaxIntegerAxisValue))
+        throw InputError(where + ": integer range beyond ±2^53 (not exact in a double)");
+      const double span = (v[1] - v[0]) / v[2];  // ≥ 0; +inf when stop − start overflows
+      too_many(std::floor(span + 1e-9) + 1.0);
+      const auto count = static_cast<long long>(std::floor(span + 1e-9)) + 1;
       for (long long i = 0; i < count; ++i) {
         double x = v[0] + static_cast<double>(i) * v[2];
         if (std::abs(x - v[1]) <= 1e-9 * std::abs(v[2])) x = v[1];  // the stop as written, not start + i·step
+        if (!std::isfinite(x)) throw InputError(where + ": value " + std::to_string(i) + " is not a finite number");
         if (integers) out.push_back(std::make_shared<toml::value<int64_t>>(static_cast<int64_t>(std::llround(x))));
         else out.push_back(std::make_shared<toml::value<double>>(x));
       }
-    } else if (kind == "linspace" || kind == "logspace") {
-      if (v.size() != 3 || v[2] < 1 || v[2] != std::floor(v[2]))
+    } else {
+      if (v.size() != 3 || !(v[2] >= 1) || v[2] != std::floor(v[2]))
         throw InputError(where + ": " + kind + " = [start, stop, count] with an integer count ≥ 1");
-      const long long count = static_cast<long long>(v[2]);
-      if (count > limit) throw InputError(where + ": " + std::to_string(count) + " values exceed max_cases = " + std::to_string(limit));
+      too_many(v[2]);
+      const auto count = static_cast<long long>(v[2]);
       for (long long i = 0; i < count; ++i) {
         const double f = count == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(count - 1);
         const double x = i == count - 1 && count > 1 ? v[1] : v[0] * (1.0 - f) + v[1] * f;  // both ends exact
-        out.push_back(std::make_shared<toml::value<double>>(kind == "logspace" ? std::pow(10.0, x) : x));
+        const double value = kind == "logspace" ? std::pow(10.0, x) : x;
+        // 10^x must be a normal double: 10^400 is inf, 10^-400 is 0.
+        if (!std::isfinite(value) || (kind == "logspace" && !std::isnormal(value)))
+          throw InputError(where + ": value " + std::to_string(i) + " (" + (kind == "logspace" ? "10^" : "") +
+                           tu::number_text(x) + ") is not a finite non-zero double");
+        out.push_back(std::make_shared<toml::value<double>>(value));
       }
-    } else {
-      throw InputError(where + ": unknown axis kind '" + kind + "' (expected range, linspace or logspace)");
     }
   } else {
     throw InputError(where + ": an axis is a list of values or a table {range|linspace|logspace = [...]}");
@@ -138,14 +153,9 @@ problem::Case parse_case_text(const std::string& toml_text, const std::string& o
 Study load_study(const std::string& path) {
   Study st;
   st.file = path;
-  {
-    std::ifstream in(path);
-    if (!in) throw InputError(path + ": cannot open study file");
-    std::stringstream s;
-    s << in.rdbuf();
-    st.text = s.str();
-  }
+  st.text = tu::read_text_file(path);
   toml::table doc = tu::parse_text(st.text, path);
+  if (doc.empty()) throw InputError(path + ": empty file (no TOML keys)");
   if (!doc.contains("base") && doc.contains("robot")) {
     // A case file is a study of one case: itself.
     toml::table one{{"base", std::filesystem::path(path).filename().string()}};
@@ -166,8 +176,23 @@ Study load_study(const std::string& path) {
   if (!b) throw InputError(path + ": key 'base': missing (a case file name or an inline [base] table)");
   if (const auto* s = b->as_string()) {
     base_file = (std::filesystem::path(dir) / s->get()).lexically_normal().string();
-    if (!std::filesystem::exists(base_file)) throw InputError(tu::where(path, b, "base") + ": no such case file: " + base_file);
-    base = tu::parse_file(base_file);
+    const std::string at = tu::where(path, b, "base");
+    std::error_code ec;
+    if (s->get().empty()) throw InputError(at + ": empty (a case file name)");
+    if (!std::filesystem::exists(base_file, ec)) throw InputError(at + ": no such case file: " + base_file);
+    if (std::filesystem::is_directory(base_file, ec)) throw InputError(at + ": " + base_file + " is a directory, not a case file");
+    if (std::filesystem::equivalent(base_file, path, ec))
+      throw InputError(at + ": names the study file itself (a study's base is a case file)");
+    try {
+      base = tu::parse_file(base_file);
+    } catch (const InputError& e) {
+      // Unreadable or empty; its syntax errors keep their own FILE:LINE:COL first.
+      if (std::string(e.what()).rfind(base_file + ":", 0) == 0 && std::string(e.what()).find("TOML syntax error") != std::string::npos)
+        throw;
+      throw InputError(at + ": " + e.what());
+    }
+    if (!base.contains("robot") && (base.contains("base") || base.contains("grid")))
+      throw InputError(at + ": " + base_file + " is a study file, not a case file");
     base_dir = std::filesystem::path(base_file).parent_path().string();
   } else if (const auto* t = b->as_table()) {
     base = *t;
