@@ -408,6 +408,37 @@ name = "base"
   for (size_t i = 0; i < s.cases.size(); ++i) EXPECT_EQ(again.cases[i].hash, s.cases[i].hash) << i;
 }
 
+TEST_F(StudyTest, ThreadCountIsNotPartOfTheHashButStaysInTheCase) {
+  // solver.threads changes no result: a sweep over it is one case (plan counts it once); a
+  // changed friction.cr is another case.
+  const Study s = load(study(R"(
+[[grid]]
+name = "threads"
+[grid.axes]
+"solver.threads" = [1, 2, 7]
+
+[[grid]]
+name = "cr"
+[grid.axes]
+"friction.cr" = [20.0]
+)"));
+  ASSERT_EQ(s.cases.size(), 4u);
+  EXPECT_EQ(s.cases[0].hash, s.cases[1].hash);
+  EXPECT_EQ(s.cases[0].hash, s.cases[2].hash);
+  EXPECT_NE(s.cases[0].hash, s.cases[3].hash);
+  EXPECT_EQ(case_of(s.cases[1]).threads, 2);  // kept in the resolved case
+  EXPECT_EQ(case_of(s.cases[2]).threads, 7);
+  std::set<std::string> distinct;
+  for (const auto& c : s.cases) distinct.insert(c.hash);
+  EXPECT_EQ(distinct.size(), 2u);
+  // The same through case_hash directly.
+  problem::Case a = case_of(s.cases[0]), b = a;
+  b.resolved["solver"].as_table()->insert_or_assign("threads", 16);
+  EXPECT_EQ(case_hash(a), case_hash(b));
+  b.resolved["friction"].as_table()->insert_or_assign("cr", 21.0);
+  EXPECT_NE(case_hash(a), case_hash(b));
+}
+
 TEST_F(StudyTest, AxisAtMaxCasesIsAcceptedAndOneMoreIsNot) {
   const Study ok = load(study("max_cases = 3\n[[grid]]\nname = \"cr\"\n[grid.axes]\n\"friction.cr\" = { linspace = [1.0, 3.0, 3] }\n", "ok.toml"));
   EXPECT_EQ(ok.cases.size(), 3u);

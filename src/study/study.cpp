@@ -130,6 +130,9 @@ struct Axis {
 
 std::string case_hash(const problem::Case& c) {
   toml::table t = c.resolved;
+  // Resources, not results: the thread count changes no result (README), so cases differing only
+  // in it are one case.
+  if (toml::table* solver = t["solver"].as_table()) solver->erase("threads");
   toml::table& robot = *t["robot"].as_table();
   robot.insert_or_assign("urdf", file_hash(c.urdf));
   const std::string act = c.actuators.empty() ? default_actuators_path(c.urdf) : c.actuators;
