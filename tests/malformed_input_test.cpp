@@ -212,19 +212,33 @@ const char* const kDbVariants[] = {"good", "truncated", "text", "empty", "foreig
 
 /// The run-time fixtures, made once per test binary run, removed at exit.
 struct Env {
-  fs::path t;             // root
-  fs::path db_variants;   // <variant>.sqlite
+  fs::path t;  // root
+  fs::path d = fs::path(MOTOPT_SOURCE_DIR) / "tests/data/malformed";
   std::string zero_state = "tests/data/malformed/valid_state_zero.json";
+  std::string planar2 = slurp(fs::path(MOTOPT_SOURCE_DIR) / "robots/planar2.urdf");
+  std::string tiny = slurp(d / "tiny.toml");
 
+  /// The small fixtures now; the big ones (`ensure`) and the databases (`databases`) when first
+  /// asked for: under ctest every row is a process of its own.
   Env() {
     t = fs::temp_directory_path() / ("motopt_malformed_" + std::to_string(::getpid()));
+    try {
+      make_small();
+    } catch (...) {
+      std::error_code ec;
+      fs::remove_all(t, ec);
+      throw;
+    }
+  }
+  ~Env() {
+    std::error_code ec;
+    fs::remove_all(t, ec);
+  }
+
+  void make_small() {
     fs::remove_all(t);
     fs::create_directories(t / "rows");
     fs::create_directories(t / "out");
-    const fs::path d = fs::path(MOTOPT_SOURCE_DIR) / "tests/data/malformed";
-    const std::string planar2 = slurp(fs::path(MOTOPT_SOURCE_DIR) / "robots/planar2.urdf");
-    const std::string tiny = slurp(d / "tiny.toml");
-
     // A directory, a symlink loop and a FIFO where a file is expected, binary garbage, NUL bytes.
     std::mt19937 rng(9);
     std::string garbage(8192, '\0');
@@ -243,29 +257,6 @@ struct Env {
     write_file(t / "nul_after.urdf", slurp(d / "valid_single_link.urdf") + std::string(1, '\0') + "<joint name=\"x\"/>\n");
     write_file(t / "nul.toml", std::string("name = \"ti") + '\0' + "ny\"\n" + tiny.substr(tiny.find("[robot]")));
     write_file(t / "nul.json", std::string("{\"q\": {\"joint1\"") + '\0' + ": 0.5}}\n");
-    // One 10 MB line: as a whole URDF, as a TOML key, as a JSON key.
-    const std::string ten_mb(10 * 1000 * 1000, 'a');
-    write_file(t / "line_10mb.urdf", ten_mb);
-    write_file(t / "key_10mb.toml", ten_mb + " = 1\n" + tiny.substr(tiny.find("[robot]")));
-    write_file(t / "key_10mb.json", "{\"q\": {\"" + ten_mb + "\": 1.0}}\n");
-    // Nesting a recursive-descent parser would follow down the stack (40,000 XML levels overflow
-    // it; parsing them takes seconds, so the URDF is in the table only, not in the sweep).
-    write_file(t / "deep.urdf", "<?xml version=\"1.0\"?>\n<robot name=\"deep\">" + repeat("<a>", 40000) +
-                                    repeat("</a>", 40000) + "</robot>\n");
-    write_file(t / "deep.toml", "name = " + repeat("[", 200000) + repeat("]", 200000) + "\n");
-    write_file(t / "deep.json", repeat("[", 1000000) + repeat("]", 1000000) + "\n");
-    // A 100,000-joint chain rooted at `base` (massless links: only its length matters).
-    {
-      std::string s = "<?xml version=\"1.0\"?>\n<robot name=\"chain\">\n<link name=\"base\"/>\n";
-      for (int k = 1; k <= 100000; ++k) {
-        const std::string parent = k == 1 ? "base" : "l" + std::to_string(k - 1), child = "l" + std::to_string(k);
-        s += "<joint name=\"j" + std::to_string(k) + "\" type=\"revolute\"><parent link=\"" + parent +
-             "\"/><child link=\"" + child +
-             "\"/><axis xyz=\"0 1 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n<link name=\"" +
-             child + "\"/>\n";
-      }
-      write_file(t / "chain_100k.urdf", s + "</robot>\n");
-    }
     // A sidecar sits next to its URDF as NAME.actuators.toml: planar2 under each sidecar's stem.
     fs::create_directories(t / "sidecar");
     for (const auto& e : fs::directory_iterator(d)) {
@@ -276,11 +267,49 @@ struct Env {
       fs::copy_file(e.path(), t / "sidecar" / name);
       write_file(t / "sidecar" / (stem + ".urdf"), planar2);
     }
-    make_databases(d);
   }
-  ~Env() {
-    std::error_code ec;
-    fs::remove_all(t, ec);
+
+  static const std::vector<std::string>& big_files() {
+    static const std::vector<std::string> names = {"line_10mb.urdf", "key_10mb.toml", "key_10mb.json", "deep.urdf",
+                                                   "deep.toml",      "deep.json",     "chain_100k.urdf"};
+    return names;
+  }
+
+  /// Writes the big fixture `name` (one of big_files()) unless it is there.
+  void ensure(const std::string& name) {
+    const fs::path p = t / name;
+    if (fs::exists(p)) return;
+    // One 10 MB line: as a whole URDF, as a TOML key, as a JSON key.
+    const std::string ten_mb(10 * 1000 * 1000, 'a');
+    if (name == "line_10mb.urdf") write_file(p, ten_mb);
+    if (name == "key_10mb.toml") write_file(p, ten_mb + " = 1\n" + tiny.substr(tiny.find("[robot]")));
+    if (name == "key_10mb.json") write_file(p, "{\"q\": {\"" + ten_mb + "\": 1.0}}\n");
+    // Nesting a recursive-descent parser would follow down the stack (40,000 XML levels overflow
+    // it; parsing them takes seconds, so the URDF is in the table only, not in the sweep).
+    if (name == "deep.urdf")
+      write_file(p, "<?xml version=\"1.0\"?>\n<robot name=\"deep\">" + repeat("<a>", 40000) + repeat("</a>", 40000) +
+                        "</robot>\n");
+    if (name == "deep.toml") write_file(p, "name = " + repeat("[", 200000) + repeat("]", 200000) + "\n");
+    if (name == "deep.json") write_file(p, repeat("[", 1000000) + repeat("]", 1000000) + "\n");
+    // A 100,000-joint chain rooted at `base` (massless links: only its length matters).
+    if (name == "chain_100k.urdf") {
+      std::string s = "<?xml version=\"1.0\"?>\n<robot name=\"chain\">\n<link name=\"base\"/>\n";
+      for (int k = 1; k <= 100000; ++k) {
+        const std::string parent = k == 1 ? "base" : "l" + std::to_string(k - 1), child = "l" + std::to_string(k);
+        s += "<joint name=\"j" + std::to_string(k) + "\" type=\"revolute\"><parent link=\"" + parent +
+             "\"/><child link=\"" + child +
+             "\"/><axis xyz=\"0 1 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n<link name=\"" +
+             child + "\"/>\n";
+      }
+      write_file(p, s + "</robot>\n");
+    }
+    if (!fs::exists(p)) throw std::logic_error("no big fixture " + name);
+  }
+
+  /// The folder of the database variants, <variant>.sqlite, made on first use.
+  const fs::path& databases() {
+    if (db_variants.empty()) make_databases();
+    return db_variants;
   }
 
   static std::string repeat(const std::string& s, int n) {
@@ -292,9 +321,10 @@ struct Env {
 
   /// good: tiny_study.toml's one case, "solved" with its initial point (id 1, exportable), through
   /// the store API; the others are files a results database must be told apart from.
-  void make_databases(const fs::path& d) {
-    db_variants = t / "db";
-    fs::create_directories(db_variants);
+  void make_databases() {
+    const fs::path dir = t / "db";
+    fs::create_directories(dir);
+    db_variants = dir;
     const fs::path good = db_variants / "good.sqlite";
     {
       const study::Study s = study::load_study((d / "tiny_study.toml").string());
@@ -324,6 +354,9 @@ struct Env {
     fs::copy_file(good, db_variants / "v99.sqlite");
     sql_exec(db_variants / "v99.sqlite", "UPDATE meta SET value = '99' WHERE key = 'schema_version'");
   }
+
+ private:
+  fs::path db_variants;
 };
 
 Env& env() {
@@ -389,7 +422,7 @@ std::vector<Row> table() {
   add("q_recursive_cte_rows", "query {DB} \"WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT x FROM c\"",
       2, {"{DBNAME}"}, "good", kOwnLimit);
   // What reading must still do, leaving no trace.
-  add("q_select_ok", "query {DB} \"SELECT count(*) AS n FROM cases\"", 0, {"n"}, "good");
+  add("q_select_ok", "query {DB} \"SELECT count(*) AS n FROM cases\"", 0, {"(1 row)"}, "good");
   add("q_select_json_ok", "query {DB} \"SELECT id, status FROM cases\" --format json", 0, {"\"done\""}, "good");
   add("q_pragma_read_ok", "query {DB} \"PRAGMA user_version\"", 0, {"user_version"}, "good");
   add("show_ok", "show {DB}", 0, {"tiny_study"}, "good");
@@ -738,13 +771,15 @@ TEST_P(MalformedInput, Row) {
     fs::remove_all(db_dir);
     fs::create_directories(db_dir);
     const fs::path db = db_dir / (row.name + ".sqlite");
-    fs::copy_file(e.db_variants / (row.db + ".sqlite"), db);
-    if (row.args.find("{OTHER}") != std::string::npos) fs::copy_file(e.db_variants / "good.sqlite", db_dir / "other.sqlite");
+    fs::copy_file(e.databases() / (row.db + ".sqlite"), db);
+    if (row.args.find("{OTHER}") != std::string::npos) fs::copy_file(e.databases() / "good.sqlite", db_dir / "other.sqlite");
     vars["{DB}"] = db.string();
     vars["{DBDIR}"] = db_dir.string();
     vars["{DBNAME}"] = db.filename().string();
     vars["{OTHER}"] = (db_dir / "other.sqlite").string();
   }
+  for (const auto& big : Env::big_files())
+    if (row.args.find("{T}/" + big) != std::string::npos) e.ensure(big);
   const std::string args = expand(row.args, vars);
   std::vector<std::string> must;
   for (const auto& m : row.must_contain) must.push_back(expand(m, vars));
@@ -791,6 +826,8 @@ bool documented_status(int code) { return code == 0 || code == 2 || code == 3 ||
 
 TEST(MalformedInputEveryCommand, ExitsWithADocumentedStatus) {
   Env& e = env();
+  for (const auto& big : Env::big_files())
+    if (big != "deep.urdf") e.ensure(big);
   const fs::path sweep = e.t / "sweep";
   fs::create_directories(sweep);
   const std::string d = "tests/data/malformed";
@@ -867,7 +904,7 @@ TEST(MalformedInputEveryCommand, ExitsWithADocumentedStatus) {
   std::vector<std::pair<std::string, std::string>> db_commands;  // command, database copy
   for (const char* v : kDbVariants) {
     const size_t first = commands.size();
-    const std::string base = (e.db_variants / (std::string(v) + ".sqlite")).string();
+    const std::string base = (e.databases() / (std::string(v) + ".sqlite")).string();
     as_db("@DB@");
     for (size_t k = first; k < commands.size(); ++k) {
       const fs::path dir = sweep / ("db" + std::to_string(counter++));
@@ -997,7 +1034,7 @@ TEST(MalformedInputReadOnly, AReadOnlyDatabaseInAReadOnlyFolderCanBeRead) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path db = dir / "r.sqlite";
-  fs::copy_file(e.db_variants / "good.sqlite", db);
+  fs::copy_file(e.databases() / "good.sqlite", db);
   const fs::path out = e.t / "readonly_out";
   fs::create_directories(out);
   fs::permissions(db, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
