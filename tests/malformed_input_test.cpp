@@ -339,7 +339,7 @@ struct Env {
       problem.initial_point(r.x.data());
       r.tf = problem.tf(r.x.data());
       r.energy = r.objective = 0.0;
-      store::Database db = store::Database::open(good.string(), true);
+      store::Database db = store::Database::open(good.string(), store::Access::kWrite);
       db.register_cases(db.begin_study(s), s);
       db.record_result(s.cases[0].hash, r, model.joint_names, c.npj, "", 1.0);
     }
@@ -728,7 +728,7 @@ std::vector<Row> table() {
 
   // Case and study files that are not what they claim to be.
   add("case_not_toml", "solve {D}/case_not_toml.toml --quiet --out {OUT}", 2, {"case_not_toml.toml"});
-  add("case_empty", "solve {D}/case_empty.toml --quiet --out {OUT}", 2, {"case_empty.toml", "robot"});
+  add("case_empty", "solve {D}/case_empty.toml --quiet --out {OUT}", 2, {"case_empty.toml", "empty"});
   add("case_syntax", "solve {D}/case_syntax.toml --quiet --out {OUT}", 2, {"case_syntax.toml:"});
   add("case_duplicate_key", "solve {D}/case_duplicate_key.toml --quiet --out {OUT}", 2, {"case_duplicate_key.toml", "npj"});
   add("case_unknown_key", "solve {D}/case_unknown_key.toml --quiet --out {OUT}", 2, {"case_unknown_key.toml", "npjj"});

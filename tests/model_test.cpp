@@ -548,7 +548,7 @@ TEST_F(UrdfStrict, DeepChainIsRefusedBeforeAnythingRecursesAndTheLimitItselfLoad
   EXPECT_TRUE(contains(input_error_message([&] { load_model(deep); }), deep));
   test::expect_one_line_error(
       test::run_motopt("dynamics --robot " + test::shell_quote(deep) + " --state tests/data/hrp2_half_sitting_state.json"),
-      "(robots/README.md, limits)");
+      "larger than the limit of 8 MiB");
   // 5,000 joints, within the byte limit: refused by the link count.
   const std::string long_chain = write("long.urdf", chain_text(5000));
   ASSERT_LT(test::slurp(long_chain).size(), static_cast<size_t>(kMaxUrdfBytes));
@@ -574,14 +574,14 @@ TEST_F(UrdfStrict, UnusableFilesGiveOneLineNamingTheFile) {
       {"empty", write("empty.urdf", ""), "empty"},
       {"blank", write("blank.urdf", " \n\t\n"), "empty"},
       {"not xml", write("text.urdf", "this is not XML\n"), "not well-formed XML"},
-      {"binary", write("binary.urdf", std::string("\x00\x01\xff\xfe<<", 6)), "XML"},
+      {"binary", write("binary.urdf", std::string("\x00\x01\xff\xfe<<", 6)), "NUL byte"},
       {"unclosed", write("unclosed.urdf", "<robot name=\"x\"><link name=\"a\">\n"), "not well-formed XML"},
       {"no robot", write("norobot.urdf", "<?xml version=\"1.0\"?>\n<model name=\"x\"/>\n"), "<robot>"},
       {"only a declaration", write("decl.urdf", "<?xml version=\"1.0\"?>\n"), "<robot>"},
       {"robot without name", write("noname.urdf", "<robot><link name=\"a\"/></robot>"), "'name'"},
       {"two top-level", write("two.urdf", "<robot name=\"x\"><link name=\"a\"/></robot><robot name=\"y\"/>"), "second"},
       {"deeply nested", write("nested.urdf", nested), "not well-formed XML"},
-      {"too large", write("huge.urdf", std::string(kMaxUrdfBytes + 1, ' ')), "more than the limit"},
+      {"too large", write("huge.urdf", std::string(kMaxUrdfBytes + 1, ' ')), "larger than the limit of 8 MiB"},
       {"character device", "/dev/zero", "not a regular file"},
   };
   for (const auto& c : cases) {

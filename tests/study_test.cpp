@@ -87,6 +87,13 @@ toml::node_view<const toml::node> value_at(const toml::table& t, const std::stri
 // ---------------------------------------------------------------------------------------------
 // axes
 
+TEST_F(StudyTest, ACaseFileIsAStudyOfOneCaseItself) {
+  const Study s = load(kKick);
+  ASSERT_EQ(s.cases.size(), 1u);
+  EXPECT_EQ(s.name, "kick");
+  EXPECT_EQ(case_of(s.cases[0]).npj, problem::load_case(kKick).npj);
+}
+
 TEST_F(StudyTest, ListAxisGivesItsValuesInFileOrder) {
   const Study s = load(study(R"(
 [[grid]]

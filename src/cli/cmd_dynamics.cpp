@@ -11,6 +11,7 @@
 #include "cli/commands.hpp"
 #include "dynamics/rnea.hpp"
 #include "model/errors.hpp"
+#include "model/input_file.hpp"
 #include "model/model.hpp"
 
 namespace motopt::cli {
@@ -25,15 +26,14 @@ struct DynamicsOptions {
 // continuous joint's 160 turns, 10⁴ rpm, 10⁵ g at 1 m), and with the URDF's bounds on lengths and
 // masses every torque of the RNEA stays finite.
 constexpr double kMaxAbsQ = 1e3, kMaxAbsQd = 1e3, kMaxAbsQdd = 1e6;
+// A state names each joint at most three times: 1 MiB is thousands of robots' worth.
+constexpr std::size_t kMaxStateFileBytes = 1u << 20;
 
 /// Reads {"q": {JOINT: rad}, "qd": {...}, "qdd": {...}}; joints left out are 0. A key given twice
 /// (at any depth) is an error, not "the last one wins".
 void read_state(const std::string& path, const Model& model, Eigen::VectorXd& q, Eigen::VectorXd& qd,
                 Eigen::VectorXd& qdd) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a folder, not a state file");
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open state file");
+  const std::string text = read_input_file(path, "state file", kMaxStateFileBytes);
   nlohmann::json doc;
   std::vector<std::set<std::string>> keys_at_depth;
   std::string duplicate;
@@ -48,7 +48,7 @@ void read_state(const std::string& path, const Model& model, Eigen::VectorXd& q,
     return true;
   };
   try {
-    doc = nlohmann::json::parse(in, no_duplicates);
+    doc = nlohmann::json::parse(text, no_duplicates);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": invalid JSON: " + e.what());
   }

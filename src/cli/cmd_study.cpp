@@ -91,9 +91,12 @@ struct RunCommandOptions {
 int run_run(const RunCommandOptions& o) {
   const study::Study s = study::load_study(o.study_file);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
-  if (o.jobs < 0) throw InputError("--jobs: must be ≥ 1 (default: all cores)");
+  if (o.jobs < 0 || o.jobs > study::kMaxJobs)
+    throw InputError("--jobs: must be in [1, " + std::to_string(study::kMaxJobs) + "] (default: all cores), got " +
+                     std::to_string(o.jobs));
   const int jobs = o.jobs > 0 ? o.jobs : cores;
-  if (o.threads < 0) throw InputError("--threads: must be ≥ 1");
+  if (o.threads < 0 || o.threads > problem::kMaxThreads)
+    throw InputError("--threads: must be in [1, " + std::to_string(problem::kMaxThreads) + "], got " + std::to_string(o.threads));
   if (!(o.timeout >= 0) || !std::isfinite(o.timeout)) throw InputError("--timeout: must be a number of seconds ≥ 0");
   int threads = std::max(1, o.threads);
   if (jobs * threads > cores) {

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <string>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -33,6 +34,22 @@ void release_stop_signals() {
   sigaddset(&stop, SIGINT);
   sigaddset(&stop, SIGTERM);
   sigprocmask(SIG_UNBLOCK, &stop, nullptr);
+}
+
+/// An error message on one line: control characters (a newline in a --set value, say) escaped.
+std::string one_line(const std::string& s) {
+  std::string out;
+  for (const unsigned char c : s) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c == '\t') out += "\\t";
+    else if (c < 0x20 || c == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    } else out += static_cast<char>(c);
+  }
+  return out;
 }
 
 }  // namespace
@@ -68,17 +85,17 @@ int main(int argc, char** argv) {
     // No subcommand, or an unknown one: the user needs the list of commands.
     if (app.get_subcommands().empty()) {
       const bool unknown = argc > 1 && argv[1][0] != '-';
-      std::cerr << "motopt: error: " << (unknown ? "unknown command '" + std::string(argv[1]) + "'" : e.what())
+      std::cerr << "motopt: error: " << one_line(unknown ? "unknown command '" + std::string(argv[1]) + "'" : e.what())
                 << "\n\n" << app.help();
       return motopt::cli::kExitInput;
     }
-    std::cerr << "motopt: error: " << e.what() << "\n";
+    std::cerr << "motopt: error: " << one_line(e.what()) << "\n";
     return motopt::cli::kExitInput;
   } catch (const motopt::InputError& e) {
-    std::cerr << "motopt: error: " << e.what() << "\n";
+    std::cerr << "motopt: error: " << one_line(e.what()) << "\n";
     code = motopt::cli::kExitInput;
   } catch (const std::exception& e) {
-    std::cerr << "motopt: internal error: " << e.what() << "\n";
+    std::cerr << "motopt: internal error: " << one_line(e.what()) << "\n";
     code = motopt::cli::kExitInternal;
   }
   if (const int sig = motopt::stop_signal(); sig != 0 && code != motopt::kExitStopped && !worker) {

@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include "model/errors.hpp"
+#include "model/input_file.hpp"
 
 namespace motopt::toml_util {
 
@@ -34,24 +35,10 @@ inline InputError syntax_error(const std::string& path, const toml::parse_error&
 /// Largest input file read (cases, studies, sidecars are a few kB): /dev/zero must not exhaust memory.
 inline constexpr std::size_t kMaxInputFileBytes = 64u << 20;
 
-/// The whole text of `path`; a missing or unreadable file, a directory, or more than
-/// kMaxInputFileBytes is an InputError naming it. Pipes are read (motopt solve <(…)).
+/// The whole text of `path` (read_input_file: missing, folder, device, unreadable, NUL bytes or
+/// more than kMaxInputFileBytes are InputErrors naming it).
 inline std::string read_text_file(const std::string& path) {
-  std::error_code ec;
-  const auto st = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(st)) throw InputError(path + ": cannot open file (no such file)");
-  if (std::filesystem::is_directory(st)) throw InputError(path + ": cannot open file (it is a directory)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file (not readable)");
-  std::string text;
-  char buf[1 << 16];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    text.append(buf, static_cast<std::size_t>(in.gcount()));
-    if (text.size() > kMaxInputFileBytes)
-      throw InputError(path + ": larger than " + std::to_string(kMaxInputFileBytes >> 20) + " MiB, not an input file");
-  }
-  if (in.bad()) throw InputError(path + ": cannot read file");
-  return text;
+  return read_input_file(path, "file", kMaxInputFileBytes);
 }
 
 /// Parses TOML text read from `path` (nodes remember `path` and their lines); a syntax error

@@ -18,6 +18,7 @@
 #include "model/limits.hpp"
 #include "model/model.hpp"
 #include "model/toml_util.hpp"
+#include "model/input_file.hpp"
 #include "model/urdf_check.hpp"
 
 namespace motopt {
@@ -50,24 +51,9 @@ Pose to_pose(const urdf::Pose& u) {
 
 /// The whole URDF file; a missing, unreadable or empty file or a directory is an InputError.
 std::string read_urdf_text(const std::string& file) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(file, ec);
-  if (status.type() == std::filesystem::file_type::not_found)
-    throw InputError(file + ": cannot open URDF file: no such file");
-  if (status.type() == std::filesystem::file_type::directory)
-    throw InputError(file + ": cannot open URDF file: it is a directory");
-  if (status.type() != std::filesystem::file_type::regular)  // a FIFO or /dev/zero would never end
-    throw InputError(file + ": cannot open URDF file: not a regular file");
-  if (const auto size = std::filesystem::file_size(file, ec); !ec && size > static_cast<uintmax_t>(kMaxUrdfBytes))
-    throw InputError(file + ": URDF file has " + std::to_string(size) + " bytes, more than the limit of " +
-                     std::to_string(kMaxUrdfBytes) + " (robots/README.md, limits)");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file + ": cannot open URDF file: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(file + ": cannot read URDF file: " + std::strerror(errno));
-  if (text.str().find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(file + ": URDF file is empty");
-  return text.str();
+  const std::string text = read_input_file(file, "URDF file", kMaxUrdfBytes);
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(file + ": URDF file is empty");
+  return text;
 }
 
 bool finite_pose(const urdf::Pose& u) {
@@ -398,7 +384,8 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
   }
 
   const std::string act = actuators_path.value_or(default_actuators_path(file));
-  if (actuators_path || std::filesystem::exists(act)) read_actuators(model, act);
+  std::error_code ec;  // a default sidecar that cannot even be looked at is read, and reported
+  if (actuators_path || std::filesystem::exists(act, ec) || ec) read_actuators(model, act);
   return model;
 }
 

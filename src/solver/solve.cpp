@@ -67,14 +67,14 @@ bool set_option(Ipopt::IpoptApplication& app, const std::string& key, const std:
 
 Model load_case_model(const problem::Case& c) {
   // Errors name the case file and its key, then what the model loader found.
-  if (!std::filesystem::exists(c.urdf)) throw InputError(c.file + ": key 'robot.urdf': no such file " + c.urdf);
-  if (!c.actuators.empty() && !std::filesystem::exists(c.actuators))
-    throw InputError(c.file + ": key 'robot.actuators': no such file " + c.actuators);
+  const std::string sidecar = c.actuators.empty() ? default_actuators_path(c.urdf) : c.actuators;
   try {
     return load_model(c.urdf, c.support_link, c.actuators.empty() ? std::nullopt : std::optional<std::string>(c.actuators));
   } catch (const InputError& e) {
     const std::string what = e.what();
-    const char* key = what.find("root link '" + c.support_link + "'") != std::string::npos ? "robot.support_link" : "robot.urdf";
+    const char* key = what.find("root link '" + c.support_link + "'") != std::string::npos ? "robot.support_link"
+                      : what.rfind(sidecar, 0) == 0                                           ? "robot.actuators"
+                                                                                              : "robot.urdf";
     throw InputError(c.file + ": key '" + key + "': " + what);
   }
 }

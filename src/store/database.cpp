@@ -19,6 +19,7 @@
 #include <stdexcept>
 
 #include "model/errors.hpp"
+#include "model/stop_signal.hpp"
 #include "motopt/version.hpp"
 
 namespace motopt::store {
@@ -885,6 +886,7 @@ struct QueryGuard {
   std::string refused;
   std::chrono::steady_clock::time_point deadline;
   bool timed_out = false;
+  bool stopped = false;  // by SIGINT/SIGTERM
 };
 
 const char* action_name(int code) {
@@ -934,6 +936,10 @@ int authorize(void* user, int code, const char* a, const char* b, const char*, c
 
 int past_deadline(void* user) {
   auto* g = static_cast<QueryGuard*>(user);
+  if (stop_signal()) {  // Ctrl-C or SIGTERM: the command ends with 130
+    g->stopped = true;
+    return 1;
+  }
   if (std::chrono::steady_clock::now() < g->deadline) return 0;
   g->timed_out = true;
   return 1;  // interrupts the statement: SQLITE_INTERRUPT
@@ -1020,6 +1026,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
     const int step = sqlite3_step(raw);
     if (step == SQLITE_DONE) break;
     if (step != SQLITE_ROW) {
+      if (guard.stopped) throw InputError(path_ + ": query stopped by a signal");
       if (guard.timed_out)
         throw InputError(path_ + ": query stopped after the " + shortest(limits.timeout) + " s limit (--timeout)");
       if (!guard.refused.empty()) throw denied(sqlite3_sql(raw));

@@ -21,7 +21,7 @@ inline constexpr const char* kApplication = "motopt";
 inline constexpr int kBusyTimeoutMs = 5000;
 /// `motopt query --timeout` default, s: far above any query of a study's database, and a bound
 /// on a runaway one (a recursive CTE without end).
-inline constexpr double kDefaultQueryTimeout = 60.0;
+inline constexpr double kDefaultQueryTimeout = 10.0;
 /// `motopt query --max-rows` default: 1000× the largest study in studies/, and a bound on memory.
 inline constexpr int64_t kDefaultQueryMaxRows = 1'000'000;
 /// A query's result is held in memory before it is printed (column widths): at most this many

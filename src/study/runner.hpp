@@ -15,6 +15,9 @@
 
 namespace motopt::study {
 
+/// Most worker processes a runner starts at once: one per core of a large node.
+inline constexpr int kMaxJobs = 256;
+
 struct RunOptions {
   std::string worker_executable;   // the motopt binary (normally /proc/self/exe)
   int jobs = 1;                    // worker processes at once

@@ -9,6 +9,7 @@
 #include <xxhash.h>
 
 #include "model/errors.hpp"
+#include "model/input_file.hpp"
 #include "model/model.hpp"
 #include "model/toml_util.hpp"
 #include "motopt/version.hpp"
@@ -28,11 +29,7 @@ std::string hex128(const XXH128_hash_t& h) {
 }
 
 std::string file_hash(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open (needed for the case hash)");
-  std::stringstream s;
-  s << in.rdbuf();
-  const std::string text = s.str();
+  const std::string text = read_input_file(path, "robot file (needed for the case hash)", toml_util::kMaxInputFileBytes);
   return hex128(XXH3_128bits(text.data(), text.size()));
 }
 
@@ -136,7 +133,8 @@ std::string case_hash(const problem::Case& c) {
   toml::table& robot = *t["robot"].as_table();
   robot.insert_or_assign("urdf", file_hash(c.urdf));
   const std::string act = c.actuators.empty() ? default_actuators_path(c.urdf) : c.actuators;
-  if (std::filesystem::exists(act)) robot.insert_or_assign("actuators", file_hash(act));
+  std::error_code ec;
+  if (std::filesystem::exists(act, ec) || ec) robot.insert_or_assign("actuators", file_hash(act));
   std::ostringstream s;
   s << t << "\nmotopt " << kVersion << "\n";
   const std::string text = s.str();
@@ -159,7 +157,8 @@ Study load_study(const std::string& path) {
   st.text = tu::read_text_file(path);
   toml::table doc = tu::parse_text(st.text, path);
   if (doc.empty()) throw InputError(path + ": empty file (no TOML keys)");
-  if (!doc.contains("base") && doc.contains("robot")) {
+  const bool case_file = !doc.contains("base") && doc.contains("robot");
+  if (case_file) {
     // A case file is a study of one case: itself.
     toml::table one{{"base", std::filesystem::path(path).filename().string()}};
     if (auto n = doc.get_as<std::string>("name")) one.insert("name", n->get());
@@ -184,7 +183,7 @@ Study load_study(const std::string& path) {
     if (s->get().empty()) throw InputError(at + ": empty (a case file name)");
     if (!std::filesystem::exists(base_file, ec)) throw InputError(at + ": no such case file: " + base_file);
     if (std::filesystem::is_directory(base_file, ec)) throw InputError(at + ": " + base_file + " is a directory, not a case file");
-    if (std::filesystem::equivalent(base_file, path, ec))
+    if (!case_file && std::filesystem::equivalent(base_file, path, ec))
       throw InputError(at + ": names the study file itself (a study's base is a case file)");
     try {
       base = tu::parse_file(base_file);
