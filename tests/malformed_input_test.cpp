@@ -678,6 +678,16 @@ std::vector<Row> table() {
   add("set_key_empty", solve + " --set '=5'", 2, {"=5"});
   add("set_no_equals", solve + " --set motion.npj", 2, {"motion.npj"});
   add("set_value_newline_injection", solve + " --set \"$(printf 'motion.npj=5\\nmotion.tf=2.0')\"", 2, {"motion.npj"});
+  // Magnitudes that made the rows or Ipopt overflow (NaN, Unrecoverable_Exception) are bounded.
+  add("set_cr_1e300", solve + " --set friction.cr=1e300", 2, {"friction.cr"});
+  add("set_mu_1e300", solve + " --set contact.mu=1e300", 2, {"contact.mu"});
+  add("set_uv_1e300", solve + " --set friction.uv=1e300", 2, {"friction.uv"});
+  add("set_ud_scale_1e300", solve + " --set friction.ud_scale=1e300", 2, {"friction.ud_scale"});
+  add("set_z_surf_1e300", solve + " --set contact.z_surf=1e300", 2, {"contact.z_surf"});
+  add("set_sole_1e300", solve + " --set 'contact.sole_x=[-1e300, 0.1]'", 2, {"contact.sole_x"});
+  add("set_position_1e300", solve + " --set 'constraints.position[0].position=[1e300, 0, 0]'", 2,
+      {"constraints.position[0].position"});
+  add("set_initial_deg_1e300", solve + " --set motion.initial_deg.joint1=1e300", 2, {"motion.initial_deg.joint1"});
   add("set_key_100k", solve + " --set motion." + std::string(100000, 'x') + "=1", 2, {"motion.xxxxxxxx"});
 
   // 8. Usage.

@@ -267,7 +267,7 @@ void run_export(const ExportOptions& o) {
   if (csv) {
     write_trajectory_csv(csv->stream(), model, samples);
     csv->close();
-    std::fprintf(report, "wrote %s (%zu samples at %g Hz, tf %.4f s)\n", o.csv.c_str(), samples.size(), o.rate,
+    std::fprintf(report, "wrote %s (%zu samples at %g Hz, tf %.4f s)\n", csv->is_stdout() ? "the CSV to standard output" : o.csv.c_str(), samples.size(), o.rate,
                  problem.tf(sc.trajectory->x.data()));
   }
   if (links) {

@@ -50,9 +50,19 @@ std::string resolve(const std::string& base_dir, const std::string& p) {
   return (std::filesystem::path(base_dir) / path).lexically_normal().string();
 }
 
-Vector3 get_vec3(const std::string& file, const toml::table& t, const std::string& prefix, const std::string& key) {
+/// `what` ("m", "deg") names the unit in the message.
+void check_magnitude(double v, double max_abs, const std::string& unit, const std::string& file, const toml::node* n,
+                     const std::string& key) {
+  if (std::fabs(v) > max_abs)
+    throw InputError(tu::where(file, n, key) + ": |value| must be at most " + tu::number_text(max_abs) + " " + unit +
+                     ", got " + tu::number_text(v));
+}
+
+Vector3 get_vec3(const std::string& file, const toml::table& t, const std::string& prefix, const std::string& key,
+                 double max_abs, const std::string& unit) {
   const auto v = tu::get_number_list(file, t, prefix, key);
   if (v.size() != 3) throw InputError(tu::where(file, t.get(key), prefix + key) + ": expected 3 numbers");
+  for (double x : v) check_magnitude(x, max_abs, unit, file, t.get(key), prefix + key);
   return {v[0], v[1], v[2]};
 }
 
@@ -61,7 +71,11 @@ std::map<std::string, double> get_joint_map(const std::string& file, const toml:
   std::map<std::string, double> out;
   if (!t.contains(key)) return out;
   const toml::table& m = tu::get_table(file, t, prefix, key);
-  for (const auto& [k, v] : m) out[std::string(k.str())] = tu::get_number(file, m, prefix + key + ".", std::string(k.str()));
+  for (const auto& [k, v] : m) {
+    const double deg = tu::get_number(file, m, prefix + key + ".", std::string(k.str()));
+    check_magnitude(deg, kMaxAngleDeg, "deg", file, &v, prefix + key + "." + std::string(k.str()));
+    out[std::string(k.str())] = deg;
+  }
   return out;
 }
 
@@ -169,13 +183,15 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
     tu::check_keys(file, *t, p, {"enabled", "mu", "z_surf", "sole_x", "sole_y", "fz_min"});
     c.contact = tu::get_bool_or(file, *t, p, "enabled", true);
     c.mu = tu::get_number_or(file, *t, p, "mu", c.mu);
-    require(c.mu > 0, file, *t, p, "mu", "must be > 0");
+    require(c.mu > 0 && c.mu <= kMaxMu, file, *t, p, "mu", "must be in (0, " + tu::number_text(kMaxMu) + "]");
     c.z_surf = tu::get_number_or(file, *t, p, "z_surf", c.z_surf);
+    check_magnitude(c.z_surf, kMaxLength, "m", file, t->get("z_surf"), p + "z_surf");
     c.fz_min = tu::get_number_or(file, *t, p, "fz_min", c.fz_min);
-    require(c.fz_min >= 0, file, *t, p, "fz_min", "must be ≥ 0");
+    require(c.fz_min >= 0 && c.fz_min <= kMaxForce, file, *t, p, "fz_min", "must be in [0, " + tu::number_text(kMaxForce) + "] N");
     for (const char* key : {"sole_x", "sole_y"}) {
       if (!t->contains(key)) continue;
       const auto v = tu::get_number_list(file, *t, p, key);
+      for (double x : v) check_magnitude(x, kMaxLength, "m", file, t->get(key), p + key);
       require(v.size() == 2 && v[0] < 0.0 && v[1] > 0.0, file, *t, p, key,
               "expected [min, max] with min < 0 < max (the sole around the support frame's origin)");
       (std::string(key) == "sole_x" ? c.sole_x_min : c.sole_y_min) = v[0];
@@ -187,15 +203,15 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
     const std::string p = "friction.";
     tu::check_keys(file, *t, p, {"ud_scale", "uv_scale", "uv", "cr"});
     c.ud_scale = tu::get_number_or(file, *t, p, "ud_scale", c.ud_scale);
-    require(c.ud_scale >= 0, file, *t, p, "ud_scale", "must be ≥ 0");
+    require(c.ud_scale >= 0 && c.ud_scale <= kMaxFrictionScale, file, *t, p, "ud_scale", "must be in [0, " + tu::number_text(kMaxFrictionScale) + "]");
     c.uv_scale = tu::get_number_or(file, *t, p, "uv_scale", c.uv_scale);
-    require(c.uv_scale >= 0, file, *t, p, "uv_scale", "must be ≥ 0");
+    require(c.uv_scale >= 0 && c.uv_scale <= kMaxFrictionScale, file, *t, p, "uv_scale", "must be in [0, " + tu::number_text(kMaxFrictionScale) + "]");
     if (t->contains("uv")) {
       c.uv = tu::get_number(file, *t, p, "uv");
-      require(*c.uv >= 0, file, *t, p, "uv", "must be ≥ 0");
+      require(*c.uv >= 0 && *c.uv <= kMaxViscous, file, *t, p, "uv", "must be in [0, " + tu::number_text(kMaxViscous) + "] N·m·s/rad");
     }
     c.cr = tu::get_number_or(file, *t, p, "cr", c.cr);
-    require(c.cr >= 0, file, *t, p, "cr", "must be ≥ 0");
+    require(c.cr >= 0 && c.cr <= kMaxCr, file, *t, p, "cr", "must be in [0, " + tu::number_text(kMaxCr) + "] s/rad");
   }
 
   if (const toml::table* t = optional_table(file, doc, "", "motion")) {
@@ -262,7 +278,7 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
         if (com) tu::check_keys(file, e, pe, {"at", "position", "axes"});
         else tu::check_keys(file, e, pe, {"link", "at", "position", "axes"});
         PositionSpec ps{com ? "" : tu::get_string(file, e, pe, "link"), read_at(e, pe),
-                        get_vec3(file, e, pe, "position"), tu::get_string_or(file, e, pe, "axes", "xyz")};
+                        get_vec3(file, e, pe, "position", kMaxLength, "m"), tu::get_string_or(file, e, pe, "axes", "xyz")};
         require_axes(e, pe, ps.axes);
         (com ? c.com_positions : c.positions).push_back(ps);
       });
@@ -279,7 +295,7 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
     });
     for_each_table(file, *t, p, "half_space", [&](const toml::table& e, const std::string& pe) {
       tu::check_keys(file, e, pe, {"link", "normal", "point"});
-      HalfSpaceSpec h{tu::get_string(file, e, pe, "link"), get_vec3(file, e, pe, "normal"), get_vec3(file, e, pe, "point")};
+      HalfSpaceSpec h{tu::get_string(file, e, pe, "link"), get_vec3(file, e, pe, "normal", std::numeric_limits<double>::max(), ""), get_vec3(file, e, pe, "point", kMaxLength, "m")};
       const double norm = h.normal.stableNorm();  // no overflow for huge components
       require(norm > 1e-9, file, e, pe, "normal", "must be non-zero");
       h.normal /= norm;
@@ -289,7 +305,7 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
       tu::check_keys(file, e, pe, {"link", "at", "rpy_deg"});
       OrientationSpec o{tu::get_string(file, e, pe, "link"), read_at(e, pe), Matrix3::Identity(), Vector3::Zero()};
       if (e.contains("rpy_deg")) {
-        o.rpy_deg = get_vec3(file, e, pe, "rpy_deg");
+        o.rpy_deg = get_vec3(file, e, pe, "rpy_deg", kMaxAngleDeg, "deg");
         const Vector3 rpy = o.rpy_deg * kDeg;
         // URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll).
         o.R_target = (Eigen::AngleAxisd(rpy.z(), Vector3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vector3::UnitY()) *

@@ -27,6 +27,15 @@ inline constexpr double kMaxDenseCheckSamples = 1e6;   // rate × tf_max: ~10 µ
 inline constexpr int kMaxIterations = 100000;          // max_iter, lbfgs_iterations: result.json logs each iteration
 inline constexpr int kMaxLbfgsHistory = 1000;          // Ipopt stores 2 × history vectors and works O(history²) per iteration
 inline constexpr int kMaxThreads = 256;                // OpenMP threads of one solve
+// Magnitudes a case may give: far beyond any humanoid's, and small enough that no product in the
+// rows, their derivatives or Ipopt's scaling overflows (at 1e300 the friction rows gave NaN).
+inline constexpr double kMaxLength = 1e3;          // m: positions, points, z_surf, the sole (as URDF origins)
+inline constexpr double kMaxAngleDeg = 1e5;        // deg: postures, limits, fixed values, rpy (~280 turns)
+inline constexpr double kMaxMu = 1e3;              // friction coefficient of the contact
+inline constexpr double kMaxForce = 1e6;           // N: fz_min
+inline constexpr double kMaxFrictionScale = 1e3;   // ud_scale, uv_scale
+inline constexpr double kMaxViscous = 1e4;         // N·m·s/rad: friction.uv
+inline constexpr double kMaxCr = 1e6;              // s/rad: friction.cr (tanh(cr·q̇) a step at 1 µrad/s)
 
 struct PositionSpec {      // eq. (16): p_W_link(q(at·tf)) = position, on the chosen axes
   std::string link;
