@@ -8,10 +8,12 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -19,7 +21,9 @@
 
 #include <gtest/gtest.h>
 
+#include "cli/commands.hpp"
 #include "cli_util.hpp"
+#include "model/stop_signal.hpp"
 
 namespace motopt {
 namespace {
@@ -80,6 +84,11 @@ int run_and_signal(const std::vector<std::string>& args, std::chrono::microsecon
   int status = 0;
   ::waitpid(pid, &status, 0);
   return status;
+}
+
+TEST(CliExitStatusTest, TheReadmeTableListsExactlyTheStatusesTheCodeUses) {
+  EXPECT_EQ(test::readme_exit_statuses(), (std::set<int>{0, cli::kExitInternal, cli::kExitInput, cli::kExitCaseFailed,
+                                                   cli::kExitNotOptimal, kExitStopped}));
 }
 
 const std::string kCoarse =

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "test_util.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 #include "store/database.hpp"
@@ -300,30 +301,7 @@ std::map<std::string, std::string> files_in(const fs::path& dir) {
 TEST_F(CliStoreTest, QueryRefusesEveryStatementThatIsNotOneReadOnlySelect) {
   fill_fake_database();
   const std::string other = (dir_ / "other.sqlite").string(), copy = (dir_ / "copy.sqlite").string();
-  const std::vector<std::string> hostile = {
-      "DROP TABLE iterations",
-      "DELETE FROM cases",
-      "UPDATE cases SET status = 'pending'",
-      "INSERT INTO meta VALUES ('x', 'y')",
-      "SELECT 1; DELETE FROM cases",
-      "SELECT 1; SELECT 2",
-      "ATTACH DATABASE '" + other + "' AS other",
-      "ATTACH DATABASE '" + other + "' AS other; DELETE FROM other.t",
-      "DETACH DATABASE main",
-      "VACUUM",
-      "VACUUM INTO '" + copy + "'",
-      "PRAGMA user_version = 5",
-      "PRAGMA journal_mode = DELETE",
-      "PRAGMA wal_checkpoint(TRUNCATE)",
-      "CREATE TABLE t (a)",
-      "CREATE TEMP TABLE t (a)",
-      "BEGIN; DELETE FROM cases; COMMIT",
-      "BEGIN",
-      "REINDEX",
-      "ANALYZE",
-      "SELECT load_extension('libm.so.6')",
-      "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) DELETE FROM cases",
-  };
+  const std::vector<std::string> hostile = test::hostile_sql(other, copy);
   const auto before = files_in(dir_);
   for (const auto& sql : hostile) {
     SCOPED_TRACE(sql);

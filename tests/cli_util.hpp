@@ -4,11 +4,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -61,6 +63,19 @@ inline void expect_one_line_error(const RunResult& r, const std::string& must_co
   ASSERT_FALSE(r.err.empty());
   EXPECT_EQ(r.err.back(), '\n');
   EXPECT_NE(r.err.find(must_contain), std::string::npos) << "stderr: " << r.err << "expected to contain: " << must_contain;
+}
+
+/// The statuses listed in README.md's "Errors and exit statuses" table (rows "| N | meaning |").
+inline std::set<int> readme_exit_statuses() {
+  const std::string readme = slurp(std::string(MOTOPT_SOURCE_DIR) + "/README.md");
+  const auto start = readme.find("### Errors and exit statuses");
+  std::set<int> out;
+  if (start == std::string::npos) return out;
+  std::istringstream in(readme.substr(start, readme.find("\n#", start + 1) - start));
+  for (std::string line; std::getline(in, line);)
+    if (line.size() > 2 && line[0] == '|' && std::isdigit(static_cast<unsigned char>(line[2])))
+      out.insert(std::stoi(line.substr(2)));
+  return out;
 }
 
 }  // namespace motopt::test

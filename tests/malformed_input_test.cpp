@@ -832,7 +832,11 @@ TEST(MalformedInputTable, HasAtLeast100RowsWithDistinctNames) {
 // ---------------------------------------------------------------------------------------------
 // Every input through every command it fits: only documented exit statuses.
 
-bool documented_status(int code) { return code == 0 || code == 2 || code == 3 || code == 4 || code == 130; }
+/// A status of README.md's "Errors and exit statuses" table, other than 1 (an internal error: a bug).
+bool documented_status(int code) {
+  static const std::set<int> documented = test::readme_exit_statuses();
+  return code != 1 && documented.count(code) > 0;
+}
 
 TEST(MalformedInputEveryCommand, ExitsWithADocumentedStatus) {
   Env& e = env();

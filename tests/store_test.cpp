@@ -18,6 +18,7 @@
 #include "model/errors.hpp"
 #include "store/database.hpp"
 #include "store/runner_lock.hpp"
+#include "test_util.hpp"
 
 namespace motopt::store {
 namespace {
@@ -616,39 +617,6 @@ TEST_F(StoreTest, ReadOnlyOpenCreatesNothingAndLeavesNoWalBehind) {
   EXPECT_EQ(scalar(writer, "SELECT count(*) FROM studies"), "1");
 }
 
-/// Statements that change a database or the file system, or need more than a SELECT.
-const std::vector<std::string> kHostileSql = {
-    "DROP TABLE iterations",
-    "DELETE FROM cases",
-    "UPDATE cases SET status = 'pending'",
-    "INSERT INTO meta VALUES ('x', 'y')",
-    "SELECT 1; DELETE FROM cases",
-    "SELECT 1; SELECT 2",
-    "ATTACH DATABASE ':memory:' AS other",
-    "DETACH DATABASE main",
-    "VACUUM",
-    "PRAGMA user_version = 5",
-    "PRAGMA main.journal_mode = DELETE",
-    "PRAGMA journal_mode = DELETE",
-    "PRAGMA foreign_keys = OFF",
-    "PRAGMA writable_schema = ON",
-    "PRAGMA wal_checkpoint(TRUNCATE)",
-    "PRAGMA optimize",
-    "PRAGMA journal_mode",  // SQLite does not count it as read-only: read it as pragma_journal_mode
-    "SELECT * FROM pragma_journal_mode('delete')",  // no such argument: an SQL error
-    "CREATE TABLE t (a)",
-    "CREATE TEMP TABLE t (a)",
-    "CREATE TEMP VIEW v AS SELECT 1",
-    "BEGIN",
-    "BEGIN; DELETE FROM cases; COMMIT",
-    "SAVEPOINT s",
-    "REINDEX",
-    "ANALYZE",
-    "SELECT load_extension('libm.so.6')",
-    "SELECT * FROM pragma_quick_check",
-    "WITH x AS (SELECT 1) DELETE FROM cases",
-    "REPLACE INTO meta VALUES ('application', 'other')",
-};
 
 TEST_F(StoreTest, QueryRunsOnlyOneReadOnlyStatementOnEitherAccess) {
   const std::string path = file("r.sqlite");
@@ -659,7 +627,7 @@ TEST_F(StoreTest, QueryRunsOnlyOneReadOnlyStatementOnEitherAccess) {
   const std::string before = slurp(path);
   for (const Access access : {Access::kReadOnly, Access::kWrite}) {
     Database db = Database::open(path, access);
-    for (const auto& sql : kHostileSql) {
+    for (const auto& sql : test::hostile_sql(file("other.sqlite"), file("copy.sqlite"))) {
       SCOPED_TRACE(sql);
       try {
         db.query(sql);

@@ -2,6 +2,7 @@
 // Shared helpers for tests: robot paths, seeded random states.
 #include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -28,6 +29,49 @@ inline RandomState random_state(const Model& model, std::mt19937& rng) {
     s.qdd[k] = 5.0 * u(rng);
   }
   return s;
+}
+
+
+/// SQL that changes a database or the file system, or needs more than one SELECT: `motopt query`
+/// and Database::query refuse every one. `other_db` is a database file ATTACH would open and
+/// change, `copy_path` a file VACUUM INTO would write.
+inline std::vector<std::string> hostile_sql(const std::string& other_db, const std::string& copy_path) {
+  return {
+      "DROP TABLE iterations",
+      "DELETE FROM cases",
+      "UPDATE cases SET status = 'pending'",
+      "INSERT INTO meta VALUES ('x', 'y')",
+      "SELECT 1; DELETE FROM cases",
+      "SELECT 1; SELECT 2",
+      "ATTACH DATABASE ':memory:' AS other",
+      "DETACH DATABASE main",
+      "VACUUM",
+      "PRAGMA user_version = 5",
+      "PRAGMA main.journal_mode = DELETE",
+      "PRAGMA journal_mode = DELETE",
+      "PRAGMA foreign_keys = OFF",
+      "PRAGMA writable_schema = ON",
+      "PRAGMA wal_checkpoint(TRUNCATE)",
+      "PRAGMA optimize",
+      "PRAGMA journal_mode",  // SQLite does not count it as read-only: read it as pragma_journal_mode
+      "SELECT * FROM pragma_journal_mode('delete')",  // no such argument: an SQL error
+      "CREATE TABLE t (a)",
+      "CREATE TEMP TABLE t (a)",
+      "CREATE TEMP VIEW v AS SELECT 1",
+      "BEGIN",
+      "BEGIN; DELETE FROM cases; COMMIT",
+      "SAVEPOINT s",
+      "REINDEX",
+      "ANALYZE",
+      "SELECT load_extension('libm.so.6')",
+      "SELECT * FROM pragma_quick_check",
+      "WITH x AS (SELECT 1) DELETE FROM cases",
+      "REPLACE INTO meta VALUES ('application', 'other')",
+      "ATTACH DATABASE '" + other_db + "' AS other",
+      "ATTACH DATABASE '" + other_db + "' AS other; DELETE FROM other.t",
+      "VACUUM INTO '" + copy_path + "'",
+      "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) DELETE FROM cases",
+  };
 }
 
 }  // namespace motopt::test

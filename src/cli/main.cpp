@@ -17,22 +17,25 @@
 
 namespace {
 
-// Runs before any shared library's initializer (ELF .preinit_array): SIGINT and SIGTERM are held
-// from the first moment until main has installed its handlers, then delivered to them.
-void hold_stop_signals() {
+sigset_t stop_signals() {
   sigset_t stop;
   sigemptyset(&stop);
   sigaddset(&stop, SIGINT);
   sigaddset(&stop, SIGTERM);
+  return stop;
+}
+
+// Runs before any shared library's initializer (ELF .preinit_array): when motopt-core is started
+// directly (not by the launcher), SIGINT and SIGTERM are held from then until main has installed
+// its handlers, and delivered to them.
+void hold_stop_signals() {
+  const sigset_t stop = stop_signals();
   sigprocmask(SIG_BLOCK, &stop, nullptr);
 }
 __attribute__((section(".preinit_array"), used)) void (*const hold_stop_signals_at_start)() = hold_stop_signals;
 
 void release_stop_signals() {
-  sigset_t stop;
-  sigemptyset(&stop);
-  sigaddset(&stop, SIGINT);
-  sigaddset(&stop, SIGTERM);
+  const sigset_t stop = stop_signals();
   sigprocmask(SIG_UNBLOCK, &stop, nullptr);
 }
 
