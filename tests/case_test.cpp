@@ -54,7 +54,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"unknown_key.toml", {":5:", "friction.crr", "unknown key"}},
                       BadCase{"npj_too_small.toml", {":5:", "motion.npj", "must be an integer in [6, 200], got 3"}},
                       BadCase{"tf_bounds.toml", {"motion.tf_min", "tf_min ≤ tf_max"}},
-                      BadCase{"negative_cr.toml", {":5:", "friction.cr", "≥ 0"}},
+                      BadCase{"negative_cr.toml", {":5:", "friction.cr", "must be in [0, 1e+06] s/rad"}},
                       BadCase{"unknown_joint.toml", {"motion.initial_deg.RLEG_JOINT9", "unknown joint"}},
                       BadCase{"unknown_link.toml", {"constraints.position[0].link", "unknown link 'LLEG_FOOT'"}},
                       BadCase{"at_out_of_range.toml", {":6:", "constraints.position[0].at", "[0, 1]"}},

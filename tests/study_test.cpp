@@ -696,7 +696,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Malformed{"unknown_case_field.toml", "'friction.crr'", "unknown key", ""},
                       Malformed{"empty_axis.toml", "friction.cr'", "empty axis", ""},
                       Malformed{"wrong_type.toml", "'friction.cr'", "expected a number", ""},
-                      Malformed{"negative_cr.toml", "'friction.cr'", "must be ≥ 0", ""},
+                      Malformed{"negative_cr.toml", "'friction.cr'", "must be in [0, 1e+06] s/rad", ""},
                       Malformed{"npj_too_small.toml", "'motion.npj'", "must be an integer in [6, 200]", ""},
                       Malformed{"range_wrong_sign.toml", "motion.npj'", "step of the direction of stop", ""},
                       Malformed{"zip_unequal.toml", "discretization.integration_points'", "equal lengths (2 vs 3)", ""},
