@@ -208,7 +208,8 @@ void sql_exec(const fs::path& p, const std::string& sql) {
   if (rc != SQLITE_OK) throw std::runtime_error(p.string() + ": " + text);
 }
 
-const char* const kDbVariants[] = {"good", "truncated", "text", "empty", "foreign", "v99", "garbage"};
+const char* const kDbVariants[] = {"good", "truncated", "text", "empty", "foreign", "v99", "garbage",
+                                   "x_garbage", "x_overflow", "x_null", "x_object", "joints_garbage"};
 
 /// The run-time fixtures, made once per test binary run, removed at exit.
 struct Env {
@@ -351,6 +352,16 @@ struct Env {
     write_file(db_variants / "empty.sqlite", "");
     write_file(db_variants / "garbage.sqlite", slurp(t / "garbage.sqlite"));
     sql_exec(db_variants / "foreign.sqlite", "CREATE TABLE x (a INTEGER); INSERT INTO x VALUES (1);");
+    // Databases damaged by hand (the sqlite3 shell): a stored trajectory that is not numbers.
+    for (const auto& [name, sql] : std::vector<std::pair<std::string, std::string>>{
+             {"x_garbage", "UPDATE trajectories SET x = 'garbage'"},
+             {"x_overflow", "UPDATE trajectories SET x = '[1e999]'"},
+             {"x_null", "UPDATE trajectories SET x = (SELECT json_group_array(NULL) FROM json_each(x))"},
+             {"x_object", "UPDATE trajectories SET x = '{\"a\": 1}'"},
+             {"joints_garbage", "UPDATE trajectories SET joints = '[1, 2'"}}) {
+      fs::copy_file(good, db_variants / (name + ".sqlite"));
+      sql_exec(db_variants / (name + ".sqlite"), sql);
+    }
     fs::copy_file(good, db_variants / "v99.sqlite");
     sql_exec(db_variants / "v99.sqlite", "UPDATE meta SET value = '99' WHERE key = 'schema_version'");
   }
@@ -435,6 +446,8 @@ std::vector<Row> table() {
     add("export_db_" + v, "export {DB} 1 --csv {OUT}/t.csv", 2, {"{DBNAME}"}, v);
     if (v != "empty") add("run_db_" + v, "run {TSTUDY} --db {DB} --jobs 1 --quiet", 2, {"{DBNAME}"}, v);
   }
+  for (const std::string v : {"x_garbage", "x_overflow", "x_null", "x_object", "joints_garbage"})
+    add("export_db_" + v, "export {DB} 1 --csv {OUT}/t.csv", 2, {"{DBNAME}", "damaged"}, v);
   add("query_db_directory", "query {T}/dir.sqlite \"SELECT 1\"", 2, {"dir.sqlite"});
   add("query_db_missing", "query {T}/no_such.sqlite \"SELECT 1\"", 2, {"no_such.sqlite"});
   add("show_db_symlink_loop", "show {T}/loop.sqlite", 2, {"loop.sqlite"});
@@ -751,6 +764,12 @@ std::vector<Row> table() {
   add("case_key_10mb", "solve {T}/key_10mb.toml --quiet --out {OUT}", 2, {"key_10mb.toml"});
   add("case_deep_nesting", "solve {T}/deep.toml --quiet --out {OUT}", 2, {"deep.toml"});
   add("study_garbage", "plan {T}/garbage.toml", 2, {"garbage.toml"});
+  // The study's name is the default database's file name: no path, no hidden file, one line.
+  add("study_name_path", "plan {D}/study_name_path.toml", 2, {"study_name_path.toml", "name"});
+  add("study_name_newline", "plan {D}/study_name_newline.toml", 2, {"study_name_newline.toml", "name"});
+  add("study_grid_name_empty", "plan {D}/study_grid_name_empty.toml", 2, {"study_grid_name_empty.toml", "grid[0].name"});
+  add("study_axis_urdf_missing", "plan {D}/study_axis_urdf_missing.toml", 2, {"study_axis_urdf_missing.toml", "grid[0]",
+                                                                            "no_such.urdf"});
   add("study_fifo", "plan {T}/fifo.toml", 2, {"fifo.toml"}, "", kShortLimit);
   add("case_bom_crlf_ok", "plan {D}/valid_case_bom_crlf.toml", 0, {"1 cases"});
   return t;

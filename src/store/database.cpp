@@ -376,16 +376,17 @@ std::string json_array(const std::vector<double>& v) {
   return a.dump();
 }
 
-/// Inverse of json_array (null as NaN). Throws std::runtime_error naming the column.
+/// Inverse of json_array (null as NaN). Throws InputError naming the column (a damaged database).
 std::vector<double> doubles_of_json(const std::string& text, const std::string& what) {
   try {
     const nlohmann::json a = nlohmann::json::parse(text);
+    if (!a.is_array()) throw InputError(what + ": not a JSON array of numbers (a damaged database)");
     std::vector<double> v;
     v.reserve(a.size());
     for (const auto& x : a) v.push_back(x.is_null() ? std::numeric_limits<double>::quiet_NaN() : x.get<double>());
     return v;
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(what + ": not a JSON array of numbers: " + e.what());
+    throw InputError(what + ": not a JSON array of numbers (a damaged database): " + e.what());
   }
 }
 
@@ -1178,11 +1179,13 @@ StoredCase Database::find_case(const std::string& key) {
     try {
       t.joints = nlohmann::json::parse(st.text(0)).get<std::vector<std::string>>();
     } catch (const nlohmann::json::exception& e) {
-      throw std::runtime_error(where + "joints: not a JSON array of names: " + e.what());
+      throw InputError(where + "joints: not a JSON array of names (a damaged database): " + e.what());
     }
     t.npj = static_cast<int>(st.integer(1));
     t.tf = st.real(2);
     t.x = doubles_of_json(st.text(3), where + "x");
+    if (!std::all_of(t.x.begin(), t.x.end(), [](double v) { return std::isfinite(v); }))
+      throw InputError(where + "x: holds a value that is not a finite number (a damaged database)");
     c.trajectory = std::move(t);
   }
   return c;

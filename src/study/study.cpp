@@ -1,5 +1,7 @@
 #include "study/study.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +19,17 @@
 namespace motopt::study {
 namespace tu = toml_util;
 namespace {
+
+/// Longest study or grid name: it becomes a file name and a column value.
+constexpr size_t kMaxNameLength = 100;
+
+/// 1 to kMaxNameLength of [A-Za-z0-9._-], not starting with '.' (no path, no hidden file).
+bool is_plain_name(const std::string& s) {
+  if (s.empty() || s.size() > kMaxNameLength || s[0] == '.') return false;
+  return std::all_of(s.begin(), s.end(), [](unsigned char ch) {
+    return std::isalnum(ch) || ch == '.' || ch == '_' || ch == '-';
+  });
+}
 
 constexpr int kDefaultMaxCases = 10000;
 constexpr double kMaxIntegerAxisValue = 9007199254740992.0;  // 2^53: integers exact in a double
@@ -167,6 +180,11 @@ Study load_study(const std::string& path) {
   }
   tu::check_keys(path, doc, "", {"name", "description", "base", "set", "max_cases", "grid"});
   st.name = tu::get_string_or(path, doc, "", "name", std::filesystem::path(path).stem().string());
+  // The name is the default database's file name (results/<name>.sqlite): one plain file name.
+  if (!is_plain_name(st.name))
+    throw InputError(tu::where(path, doc.get("name") ? doc.get("name") : &doc, "name") + ": '" + st.name +
+                     "' must be 1 to " + std::to_string(kMaxNameLength) +
+                     " letters, digits, '.', '_' or '-', not starting with '.' (it names results/<name>.sqlite)");
   st.description = tu::get_string_or(path, doc, "", "description", "");
   const int max_cases = tu::get_int_in_or(path, doc, "", "max_cases", 1, kMaxCases, kDefaultMaxCases);
   const std::string dir = std::filesystem::path(path).parent_path().string();
@@ -239,6 +257,10 @@ Study load_study(const std::string& path) {
     const std::string gp = "grid[" + std::to_string(gi) + "].";
     tu::check_keys(path, g, gp, {"name", "axes", "zip"});
     const std::string gname = tu::get_string_or(path, g, gp, "name", "grid" + std::to_string(gi));
+    if (!is_plain_name(gname))
+      throw InputError(tu::where(path, g.get("name") ? g.get("name") : &g, gp + "name") + ": '" + gname +
+                       "' must be 1 to " + std::to_string(kMaxNameLength) +
+                       " letters, digits, '.', '_' or '-', not starting with '.'");
     if (!names.insert(gname).second)
       throw InputError(tu::where(path, g.get("name") ? g.get("name") : &g, gp + "name") + ": duplicate grid name '" + gname + "'");
     std::vector<Axis> axes;
@@ -309,16 +331,16 @@ Study load_study(const std::string& path) {
       problem::Case pc;
       try {
         pc = problem::parse_case(t, base_file, "");
+        std::ostringstream s;
+        s << pc.resolved;
+        sc.case_toml = s.str();
+        sc.hash = case_hash(pc);  // reads the robot files: a missing one is this case's error
       } catch (const InputError& e) {
         std::string fields;
         for (const auto& [k, v] : sc.fields) fields += (fields.empty() ? "" : ", ") + k + " = " + v;
         throw InputError(tu::where(path, &g, gp.substr(0, gp.size() - 1)) + ": grid '" + gname + "' case " +
                          std::to_string(c) + " (" + fields + "): " + e.what());
       }
-      std::ostringstream s;
-      s << pc.resolved;
-      sc.case_toml = s.str();
-      sc.hash = case_hash(pc);
       st.cases.push_back(std::move(sc));
     }
     total += count;
