@@ -53,6 +53,9 @@ target_link_libraries(motopt-core PRIVATE motopt_lib CLI11::CLI11)
 # motopt-core beside it (src/cli/launcher/main.cpp): a stop is never lost in the core's start-up.
 add_executable(motopt src/cli/launcher/main.cpp)
 target_link_options(motopt PRIVATE -static)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_link_options(motopt PRIVATE -Wl,-e,motopt_entry)
+endif()
 add_dependencies(motopt motopt-core)
 
 if(MOTOPT_BUILD_TESTS)
