@@ -1,8 +1,8 @@
 <?xml version="1.0"?>
 <!--
   HRP-2-like humanoid for motopt, written by robots/make_models.py (do not edit by hand).
-  Not the real HRP-2 CAD model (not public): published figures of ../shared/PROBLEM.md section 9 plus
-  estimates, each documented in robots/README.md.
+  Not the real HRP-2 CAD model (not public): published figures of HRP-2 plus estimates, each
+  documented in robots/README.md.
   Frames: x forward, y left, z up. Root link BODY = waist. At q = 0 the robot stands straight, legs
   and arms hanging straight down. Foot frame (LEG_LINK5) at the ankle; sole plane 0.105 m below it.
   Units: m, kg, kg m^2, rad, rad/s, N m. damping = viscous uv (unknown in the paper: 0),

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Writes the robot models of this directory: hrp2, pendulum, planar2, tree (.urdf + .actuators.toml).
 
-Every number of hrp2 is either a published figure (../shared/PROBLEM.md §9) or an estimate whose
-reasoning is in README.md; this script is the single place where they are typed, so the URDF, the
-sidecar and the README table stay consistent. Run:  /usr/bin/python3 robots/make_models.py
+Every number of hrp2 is either a published figure of HRP-2 (marked pub in README.md) or an estimate
+whose reasoning is in README.md; this script is the single place where they are typed, so the URDF,
+the sidecar and the README table stay consistent. Run:  /usr/bin/python3 robots/make_models.py
 Then check:  /usr/bin/python3 robots/check_models.py
 """
 import math
@@ -124,7 +124,7 @@ def float_toml(v):
 # HRP-2
 # ----------------------------------------------------------------------------------------------
 
-# Published (PROBLEM.md §9): limits in degrees, velocity in deg/s, gear ratios.
+# Published (README.md, pub): limits in degrees, velocity in deg/s, gear ratios.
 # For joints with mirrored limits the RIGHT side is given; the left is (-upper, -lower).
 LEG = [  # name suffix, axis, right [lo, hi], mirrored?, vel deg/s, ratio
     ("hip yaw", (0, 0, 1), (-45, 30), True, 200, 384),
@@ -219,8 +219,8 @@ def actuator(jname, motor, ratio, vel_dps):
 
 def hrp2():
     u = Urdf("HRP2", """  HRP-2-like humanoid for motopt, written by robots/make_models.py (do not edit by hand).
-  Not the real HRP-2 CAD model (not public): published figures of ../shared/PROBLEM.md section 9 plus
-  estimates, each documented in robots/README.md.
+  Not the real HRP-2 CAD model (not public): published figures of HRP-2 plus estimates, each
+  documented in robots/README.md.
   Frames: x forward, y left, z up. Root link BODY = waist. At q = 0 the robot stands straight, legs
   and arms hanging straight down. Foot frame (LEG_LINK5) at the ankle; sole plane 0.105 m below it.
   Units: m, kg, kg m^2, rad, rad/s, N m. damping = viscous uv (unknown in the paper: 0),
@@ -288,7 +288,7 @@ eq. (20)), stall_torque N·m at the joint and no_load_speed rad/s at the joint: 
 of the linear torque–speed line of eq. (14), through (q̇ = 0, u = stall_torque) and
 (q̇ = no_load_speed, u = 0).
 Sources (details in README.md):
-  gear_ratio       published (PROBLEM.md §9)
+  gear_ratio       published (README.md)
   torque_constant  published 0.065 N·m/A; 0.025 estimated for the small head/wrist/gripper motors
   winding_resistance  estimated from Maxon motors of the class: 150 W 1.1 Ω, 90 W 1.5 Ω,
                    40 W 3.5 Ω, 20 W 2.3 Ω

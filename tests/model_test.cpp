@@ -175,7 +175,7 @@ TEST(ModelLoader, Hrp2SidecarKemIsTorqueConstantTimesGearRatio) {
   ASSERT_TRUE(model.has_actuators);
   EXPECT_EQ(model.actuators_path, default_actuators_path(test::robot_path("hrp2.urdf")));
   ASSERT_EQ(static_cast<int>(model.actuators.size()), model.nq);
-  // Published gear ratios, PROBLEM.md §9.
+  // Published gear ratios (robots/README.md).
   const std::map<std::string, double> gear = {
       {"LEG_JOINT0", 384}, {"LEG_JOINT1", 240}, {"LEG_JOINT2", 180}, {"LEG_JOINT3", 200}, {"LEG_JOINT4", 180},
       {"LEG_JOINT5", 100}, {"ARM_JOINT0", 219}, {"ARM_JOINT1", 231}, {"ARM_JOINT2", 267}, {"ARM_JOINT3", 250},

@@ -230,7 +230,7 @@ Vector3 vee(const Matrix3& Omega) {
 /// The point q(t) = q + qd t + ½ qdd t² of the motion through a state.
 Eigen::VectorXd q_at(const test::RandomState& st, double t) { return st.q + st.qd * t + 0.5 * st.qdd * t * t; }
 
-/// Half-sitting of PROBLEM.md §9: legs (0, 0, −26°, 50°, −24°, 0), chest and head 0, right arm
+/// Half-sitting of robots/README.md: legs (0, 0, −26°, 50°, −24°, 0), chest and head 0, right arm
 /// (15°, −10°, 0, −30°, 0, 0, 0.1 rad), left arm the same with +10° roll.
 Eigen::VectorXd hrp2_half_sitting(const Model& model) {
   constexpr double deg = std::numbers::pi / 180.0;
@@ -357,7 +357,7 @@ TEST_P(RneaStanding, Hrp2HalfSittingBaseForceIsWeightAndCopIsComGroundProjection
   EXPECT_NEAR(cop_x, com.x(), kStaticRelTol);
   EXPECT_NEAR(cop_y, com.y(), kStaticRelTol);
 
-  // Published geometry (PROBLEM.md §9, robots/README.md): the waist is parallel to the flat foot
+  // Published geometry (robots/README.md): the waist is parallel to the flat foot
   // and 0.30 cos 26° + 0.30 cos 24° above the ankle (+ z_surf = 0.6487 m above the sole); the CoM is
   // 0.0099 m ahead of the ankle.
   constexpr double deg = std::numbers::pi / 180.0;

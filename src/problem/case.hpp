@@ -1,5 +1,5 @@
 #pragma once
-// One case = one fully specified motion-optimization problem, read from TOML (PROBLEM.md §3–7).
+// One case = one fully specified motion-optimization problem, read from TOML (src/problem/README.md).
 // Every key is validated; errors name the file, the line and the dotted key.
 #include <map>
 #include <optional>

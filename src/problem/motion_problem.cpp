@@ -395,7 +395,7 @@ void MotionProblem::objective_gradient(const double* x, double* grad) {
 
 Vector6 MotionProblem::contact_coefficients(Kind k) const {
   // Rows linear in the base wrench W = (n, f) at the support frame origin, z_surf above the sole
-  // (eq. 15, CoP derived from the wrench; PROBLEM.md §5), divided by the robot's weight.
+  // (eq. 15, CoP derived from the wrench; src/problem/README.md M15), divided by the robot's weight.
   const double z = c_.z_surf;
   Vector6 a = Vector6::Zero();
   switch (k) {

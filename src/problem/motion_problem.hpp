@@ -1,5 +1,5 @@
 #pragma once
-// The discretized optimal-motion problem of PROBLEM.md §3–6 as a sparse NLP:
+// The discretized optimal-motion problem of src/problem/README.md §4–§9 as a sparse NLP:
 //   min C(x)  s.t.  g_l ≤ g(x) ≤ g_u,  x_l ≤ x ≤ x_u
 // with x = (p_joint0, …, p_joint{n-1}, tf): npj − 4 spline parameters per joint (model order), then
 // tf when it is free. Every row is a function of the state at one instant; its Jacobian touches only

@@ -94,10 +94,10 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   } else {
     o.SetStringValue("hessian_approximation", "limited-memory");
     o.SetIntegerValue("limited_memory_max_history", c.lbfgs_history);
-    // ../shared/IPOPT.md: folds the low-rank update into the matrix instead of ≈ 2·history back-solves.
+    // src/problem/README.md §12: folds the low-rank update into the matrix instead of ≈ 2·history back-solves.
     o.SetStringValue("limited_memory_aug_solver", "extended");
   }
-  // ../shared/IPOPT.md: a cheaper MUMPS ordering and no delayed pivots as μ → 0.
+  // src/problem/README.md §12: a cheaper MUMPS ordering and no delayed pivots as μ → 0.
   o.SetIntegerValue("mumps_permuting_scaling", 1);
   o.SetNumericValue("mumps_pivtol", 1e-10);
   o.SetIntegerValue("mumps_scaling", 0);

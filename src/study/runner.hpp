@@ -2,7 +2,7 @@
 // Runs the cases of a study in worker processes, one case per process at a time.
 //
 // Debian's MUMPS is not thread-safe and can end a process through a Fortran STOP with exit
-// status 0 (../shared/IPOPT.md), so every case is solved by `motopt worker` in its own process:
+// status 0 (src/problem/README.md §13), so every case is solved by `motopt worker` in its own process:
 // the case goes in on stdin, the result comes back on stdout as one line "MOTOPT-RESULT {json}".
 // A worker that ends without that line failed, whatever its exit status.
 #include <functional>

@@ -1,6 +1,6 @@
 #pragma once
 // Clamped uniform cubic B-splines on s = t/tf ∈ [0, 1] with the point-to-point parameterization
-// of paper §III-B (PROBLEM.md §3):
+// of paper §III-B (src/problem/README.md §4, M5–M7):
 //   q_j(t) = Σ_{i=1..npj} B_i(t/tf) c_ij                                          eq. (10)
 //   c_1 = c_2 = c_3 = q_init,  c_{npj-2} = c_{npj-1} = c_npj = q_final
 // so q̇ = q̈ = 0 at both ends. The free parameters of one joint are
