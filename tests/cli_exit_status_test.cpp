@@ -167,6 +167,15 @@ TEST(CliExitStatusTest, OutputsThatCannotBeWrittenAreInputErrorsNamingThePath) {
   std::ofstream(file) << "x";
   expect_one_line_error(run_motopt("solve studies/kick.toml --quiet --out " + shell_quote(file + "/sub")), "--out " + file + "/sub");
   expect_one_line_error(run_motopt("solve studies/kick.toml --quiet --rate 1e9"), "--rate");
+  // Standard output on a full disk: the table was lost, so no success.
+  for (const std::string cmd : {"plan studies/knee.toml", "dynamics --robot robots/hrp2.urdf --state tests/data/hrp2_half_sitting_state.json"}) {
+    const std::string err = (dir / "err").string();
+    const int status = std::system(("cd " + shell_quote(MOTOPT_SOURCE_DIR) + " && " + shell_quote(MOTOPT_BINARY) + " " +
+                                    cmd + " >/dev/full 2>" + shell_quote(err))
+                                       .c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << cmd << ": wait status " << status;
+    EXPECT_NE(slurp(err).find("standard output: writing failed"), std::string::npos) << slurp(err);
+  }
   expect_one_line_error(run_motopt("solve studies/kick.toml --quiet --rate nan"), "--rate");
   expect_one_line_error(run_motopt("solve studies/kick.toml --quiet --rate 0"), "--rate");
 }

@@ -101,6 +101,13 @@ int main(int argc, char** argv) {
     std::cerr << "motopt: internal error: " << one_line(e.what()) << "\n";
     code = motopt::cli::kExitInternal;
   }
+  // What a command printed must have arrived (a full disk, say): a lost table is no success.
+  std::cout.flush();
+  std::fflush(stdout);
+  if ((!std::cout || std::ferror(stdout)) && code == 0) {
+    std::cerr << "motopt: error: standard output: writing failed\n";
+    code = motopt::cli::kExitInput;
+  }
   if (const int sig = motopt::stop_signal(); sig != 0 && code != motopt::kExitStopped && !worker) {
     std::cerr << "motopt: stopped by signal " << sig << " (" << strsignal(sig) << ")\n";
     return motopt::kExitStopped;
