@@ -35,7 +35,7 @@ inline constexpr double kMaxMu = 1e3;              // friction coefficient of th
 inline constexpr double kMaxForce = 1e6;           // N: fz_min
 inline constexpr double kMaxFrictionScale = 1e3;   // ud_scale, uv_scale
 inline constexpr double kMaxViscous = 1e4;         // N·m·s/rad: friction.uv
-inline constexpr double kMaxCr = 1e6;              // s/rad: friction.cr (tanh(cr·q̇) a step at 1 µrad/s)
+inline constexpr double kMaxCr = 1e6;              // s/rad: friction.cr (atan(cr·q̇) a step at 1 µrad/s)
 
 struct PositionSpec {      // eq. (16): p_W_link(q(at·tf)) = position, on the chosen axes
   std::string link;
