@@ -53,6 +53,15 @@ struct Data {
   Eigen::MatrixXd dtau_dq, dtau_dqd, dtau_dqdd;  // of u (friction included in dtau_dqd)
   bool matrices_current = false;      // dtau_* are those of the last state (false after an update without them)
   Eigen::Matrix<double, 6, Eigen::Dynamic> dwrench_dq, dwrench_dqd, dwrench_dqdd;
+
+  // Workspace of rnea_vjp, velocity_hessian and center_of_mass_jacobian (nq entries each): what
+  // they hold between calls means nothing.
+  struct Scratch {
+    std::vector<Vector6> A, B, P;  // rnea_vjp: the subtree sums A_j, B_j and the ancestor sums P_j
+    std::vector<Vector6> Y, h, u;  // velocity_hessian: Y_i per body; I_i S_k and S_k × Y_i per joint of a chain
+    Eigen::VectorXd m_sub;                            // center_of_mass_jacobian: subtree mass
+    Eigen::Matrix<double, 3, Eigen::Dynamic> mc_sub;  // center_of_mass_jacobian: subtree Σ m_k c_k
+  } scratch;
 };
 
 }  // namespace motopt::dynamics

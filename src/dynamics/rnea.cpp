@@ -39,7 +39,11 @@ Data::Data(const Model& model)
       dtau_dqdd(Eigen::MatrixXd::Zero(model.nq, model.nq)),
       dwrench_dq(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)),
       dwrench_dqd(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)),
-      dwrench_dqdd(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)) {}
+      dwrench_dqdd(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)),
+      scratch{std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Vector6>(model.nq, Vector6::Zero()),
+              std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Vector6>(model.nq, Vector6::Zero()),
+              std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Vector6>(model.nq, Vector6::Zero()),
+              Eigen::VectorXd::Zero(model.nq), Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, model.nq)} {}
 
 namespace {
 
@@ -239,11 +243,12 @@ void rnea_derivatives_update(const Model& model, Data& d, const JointFriction& f
   d.matrices_current = matrices;
 }
 
-void rnea_vjp(const Model& model, const Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
+void rnea_vjp(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& qd,
               const Eigen::Ref<const Eigen::VectorXd>& y, const Vector6& z, double* out_q, double* out_qd,
               double* out_qdd) {
-  thread_local std::vector<Vector6> A, B, P;  // scratch, sized once per thread
-  A.resize(model.nq), B.resize(model.nq), P.resize(model.nq);
+  std::vector<Vector6>& A = d.scratch.A;
+  std::vector<Vector6>& B = d.scratch.B;
+  std::vector<Vector6>& P = d.scratch.P;
   for (int j = 0; j < model.nq; ++j) A[j] = y[j] * d.SI[j], B[j] = y[j] * d.SB[j];
   for (int j = model.nq - 1; j >= 0; --j)  // subtree sums
     if (const int p = model.parent[j]; p >= 0) A[p] += A[j], B[p] += B[j];
@@ -258,12 +263,13 @@ void rnea_vjp(const Model& model, const Data& d, const JointFriction& fr, const 
   }
 }
 
-void velocity_hessian(const Model& model, const Data& d, const JointFriction& fr,
+void velocity_hessian(const Model& model, Data& d, const JointFriction& fr,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
                       const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out) {
   out.setZero();
-  thread_local std::vector<Vector6> Y, h, u;  // per body: Y_i; per joint of the current chain: I_i S_k, S_k × Y_i
-  Y.resize(model.nq), h.resize(model.nq), u.resize(model.nq);
+  std::vector<Vector6>& Y = d.scratch.Y;  // per body: Y_i
+  std::vector<Vector6>& h = d.scratch.h;  // per joint of the current chain: I_i S_k
+  std::vector<Vector6>& u = d.scratch.u;  // per joint of the current chain: S_k × Y_i
   for (int i = 0; i < model.nq; ++i) {
     const int p = model.parent[i];
     Y[i] = (p < 0 ? z : Y[p]) + y[i] * d.S[i];
@@ -324,12 +330,11 @@ Vector3 center_of_mass(const Model& model, const Data& d) {
   return mc / m;
 }
 
-void center_of_mass_jacobian(const Model& model, const Data& d, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J) {
+void center_of_mass_jacobian(const Model& model, Data& d, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J) {
   const double m_total = model.total_mass();
   // Subtree sums of m and m·c, accumulated leaves first (bodies are in topological order).
-  thread_local Eigen::VectorXd m_sub;                       // scratch, sized once per thread
-  thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> mc_sub;
-  m_sub.resize(model.nq), mc_sub.resize(3, model.nq);
+  Eigen::VectorXd& m_sub = d.scratch.m_sub;
+  Eigen::Matrix<double, 3, Eigen::Dynamic>& mc_sub = d.scratch.mc_sub;
   for (int k = 0; k < model.nq; ++k) {
     m_sub[k] = model.inertia[k].mass;
     mc_sub.col(k) = model.inertia[k].mass * d.X_W_body[k].act(model.inertia[k].com);

@@ -52,7 +52,8 @@ void rnea_derivatives_update(const Model& model, Data& data, const JointFriction
 /// P_j = z + Σ_{i ≺ j} y_i S_i,
 ///   out_q[j] = Ψ̈_j·A_j + Ψ̇_j·B_j + G_j·P_j,  out_qd[j] = 2Ψ̇_j·A_j + S_j·B_j + H_j·P_j + y_j u_f,j',
 ///   out_qdd[j] = S_j·A_j + K_j·P_j.
-void rnea_vjp(const Model& model, const Data& data, const JointFriction& friction,
+/// Uses data.scratch (A, B, P); changes nothing else in data.
+void rnea_vjp(const Model& model, Data& data, const JointFriction& friction,
               const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
               const Vector6& z, double* out_q, double* out_qd, double* out_qdd);
 
@@ -63,8 +64,9 @@ void rnea_vjp(const Model& model, const Data& data, const JointFriction& frictio
 /// v_i = Σ_{k ≼ i} S_k q̇_k and a_i holds Σ_{m ≺ k ≼ i} (S_m × S_k) q̇_m q̇_k; hence, summed over the
 /// bodies i with m, k ≼ i:
 ///   ∂²/∂q̇_m∂q̇_k = Σ_i [ (I_i Y_i)·(S_m × S_k) (m ≺ k) + Y_i·(S_m ×* I_i S_k) + Y_i·(S_k ×* I_i S_m) ]
-/// plus y_j u_f,j'' on the diagonal. Writes every entry of `out`.
-void velocity_hessian(const Model& model, const Data& data, const JointFriction& friction,
+/// plus y_j u_f,j'' on the diagonal. Writes every entry of `out`. Uses data.scratch (Y, h, u);
+/// changes nothing else in data.
+void velocity_hessian(const Model& model, Data& data, const JointFriction& friction,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
                       const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out);
 
@@ -81,6 +83,7 @@ Vector3 center_of_mass(const Model& model, const Data& data);
 
 /// ∂(centre of mass)/∂q (3 × nq) after forward_kinematics:
 ///   ∂c/∂q_j = (m_sub(j) v_j + ω_j × Σ_{k ∈ sub(j)} m_k c_k) / m_total, with S_j = (ω_j, v_j).
-void center_of_mass_jacobian(const Model& model, const Data& data, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J_out);
+/// Uses data.scratch (m_sub, mc_sub); changes nothing else in data.
+void center_of_mass_jacobian(const Model& model, Data& data, Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic>> J_out);
 
 }  // namespace motopt::dynamics

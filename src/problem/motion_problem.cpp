@@ -443,7 +443,7 @@ double MotionProblem::row_value(const Row& r, const InstantState& st) const {
   return 0.0;
 }
 
-void MotionProblem::row_gradient(const Row& r, const InstantState& st, double* cq, double* cqd, double* cqdd) const {
+void MotionProblem::row_gradient(const Row& r, InstantState& st, double* cq, double* cqd, double* cqdd) const {
   const auto& d = st.data;
   const int n = static_cast<int>(r.joints.size());
   std::fill(cq, cq + n, 0.0), std::fill(cqd, cqd + n, 0.0), std::fill(cqdd, cqdd + n, 0.0);
@@ -499,7 +499,7 @@ void MotionProblem::row_gradient(const Row& r, const InstantState& st, double* c
     case Kind::kComEqual: {
       thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
       J_com.resize(3, model_.nq);
-      dynamics::center_of_mass_jacobian(model_, d, J_com);
+      dynamics::center_of_mass_jacobian(model_, st.data, J_com);  // uses st.data's scratch
       for (int e = 0; e < n; ++e) cq[e] = J_com(r.component, r.joints[e]);
       return;
     }
@@ -531,12 +531,12 @@ void MotionProblem::jacobian(const double* x, double* values) {
   Stopwatch sw(eval_seconds_);
   const double tf_now = tf(x);
   for (const Row& r : rows_) {
-    const InstantState& st = instants_[r.instant];
+    InstantState& st = instants_[r.instant];
     row_gradient(r, st, cq_.data(), cqd_.data(), cqdd_.data());
     int e = r.jac_begin;
     const int n = static_cast<int>(r.joints.size());
     if (r.instant2 >= 0) {  // q-only rows (kComEqual): ∂/∂p = cq_a w_a(p) − cq_b w_b(p)
-      const InstantState& st2 = instants_[r.instant2];
+      InstantState& st2 = instants_[r.instant2];
       thread_local Eigen::VectorXd cq2, cqd2, cqdd2;
       cq2.resize(model_.nq), cqd2.resize(model_.nq), cqdd2.resize(model_.nq);
       row_gradient(r, st2, cq2.data(), cqd2.data(), cqdd2.data());
@@ -555,7 +555,7 @@ void MotionProblem::jacobian(const double* x, double* values) {
   }
 }
 
-void MotionProblem::instant_state_gradient(int i, const InstantState& st, double tf_now, double sigma,
+void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_now, double sigma,
                                            const double* lambda, double* cq, double* cqd, double* cqdd,
                                            double* out) const {
   const int nq = model_.nq;
@@ -577,7 +577,7 @@ void MotionProblem::instant_state_gradient(int i, const InstantState& st, double
   for_each_row_at(i, lambda, [&](const Row& row, double l) { add_row_state_gradient(row, st, l, cq, cqd, cqdd, out); });
 }
 
-void MotionProblem::add_row_state_gradient(const Row& row, const InstantState& st, double scale, double* cq,
+void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, double scale, double* cq,
                                            double* cqd, double* cqdd, double* out) const {
   const int nq = model_.nq;
   row_gradient(row, st, cq, cqd, cqdd);
@@ -588,7 +588,7 @@ void MotionProblem::add_row_state_gradient(const Row& row, const InstantState& s
   }
 }
 
-void MotionProblem::add_instant_lagrangian_gradient(int i, const InstantState& st, double tf_now, double sigma,
+void MotionProblem::add_instant_lagrangian_gradient(int i, InstantState& st, double tf_now, double sigma,
                                                     const double* lambda, double* cq, double* cqd, double* cqdd,
                                                     double* out) const {
   const int np = spline_.num_params(), nq = model_.nq;
@@ -646,7 +646,7 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
   });
 }
 
-void MotionProblem::hessian_state_gradient(int i, const InstantState& st, double tf_now, double sigma,
+void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_now, double sigma,
                                            const double* lambda, DynamicsWeights& dw, double* cq, double* cqd,
                                            double* cqdd, double* out) const {
   const int nq = model_.nq;
@@ -712,7 +712,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     J.resize(nq + 6, 2 * nq), JtD.resize(2 * nq, nq + 6), Hv.resize(nq, nq);
     Eigen::MatrixXd& Hs = hess_state_[i];
     Hs.resize(3 * nq, 3 * nq);
-    const InstantState& base = instants_[i];
+    InstantState& base = instants_[i];
     // dw: the weights at the instant's state, kept for the (q̇, q̈) block below; dwf: at the differenced states.
     hessian_state_gradient(i, base, tf0, sigma, lambda, dw, c1.data(), c2.data(), c3.data(), g0.data());
     st.s = base.s;
@@ -733,7 +733,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
     // The (q̇, q̈) block.
-    const auto& dd = base.data;
+    auto& dd = base.data;
     J.topLeftCorner(nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
     J.bottomLeftCorner(6, nq) = dd.dwrench_dqd, J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;
     auto V = Hs.bottomRightCorner(2 * nq, 2 * nq);

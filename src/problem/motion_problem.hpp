@@ -142,7 +142,7 @@ class MotionProblem {
   void compute(InstantState& st, bool derivatives) const;
   double row_value(const Row& r, const InstantState& st) const;
   /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints.
-  void row_gradient(const Row& r, const InstantState& st, double* cq, double* cqd, double* cqdd) const;
+  void row_gradient(const Row& r, InstantState& st, double* cq, double* cqd, double* cqdd) const;
   double integrand(const InstantState& st, Criterion criterion) const;
   double integral(const double* x, Criterion criterion);
   Vector6 contact_coefficients(Kind k) const;
@@ -177,7 +177,7 @@ class MotionProblem {
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
   /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
   /// nq scratch values each.
-  void instant_state_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+  void instant_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                               double* cq, double* cqd, double* cqdd, double* out) const;
   /// ℓ_i's dependence on the joint torques u and the base wrench W: y = ∂ℓ/∂u, z = ∂ℓ/∂W, the
   /// (diagonal) curvatures ∂²ℓ/∂u², ∂²ℓ/∂W², and ∂²ℓ/∂u_j∂q̇_j. Must cover every row kind that
@@ -197,18 +197,18 @@ class MotionProblem {
       if (lambda[r] != 0.0) f(rows_[r], (rows_[r].instant2 == i ? -1.0 : 1.0) * lambda[r]);
   }
   /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
-  void add_row_state_gradient(const Row& row, const InstantState& st, double scale, double* cq, double* cqd,
+  void add_row_state_gradient(const Row& row, InstantState& st, double scale, double* cq, double* cqd,
                               double* cqdd, double* out) const;
   /// instant_state_gradient by another route, for the Hessian's differences along q, so without the
   /// terms constant in q (they cancel there: the linear rows, the actuator's q̇ term): the
   /// criterion and the rows through u and W as dynamics::rnea_vjp of instant_dynamics_weights, the
   /// rows that are functions of q by row_gradient. Reads no dtau_* matrix, so st may come from an
   /// update without them.
-  void hessian_state_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+  void hessian_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                               DynamicsWeights& dw, double* cq, double* cqd, double* cqdd, double* out) const;
   /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
   /// weights, and the tf entry).
-  void add_instant_lagrangian_gradient(int i, const InstantState& st, double tf, double sigma, const double* lambda,
+  void add_instant_lagrangian_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                                        double* cq, double* cqd, double* cqdd, double* out) const;
   double eval_seconds_ = 0.0;
   int eval_count_ = 0;
