@@ -52,6 +52,24 @@ InstantState::InstantState(const Model& model)
     : q(Eigen::VectorXd::Zero(model.nq)), qd(Eigen::VectorXd::Zero(model.nq)), qdd(Eigen::VectorXd::Zero(model.nq)),
       data(model) {}
 
+MotionProblem::Scratch::Scratch(int nq)
+    : cq(Eigen::VectorXd::Zero(nq)), cqd(Eigen::VectorXd::Zero(nq)), cqdd(Eigen::VectorXd::Zero(nq)),
+      cq2(Eigen::VectorXd::Zero(nq)), cqd2(Eigen::VectorXd::Zero(nq)), cqdd2(Eigen::VectorXd::Zero(nq)),
+      J_link(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, nq)),
+      J_com(Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, nq)),
+      dphi_du(Eigen::VectorXd::Zero(nq)),
+      g(Eigen::VectorXd::Zero(3 * nq)),
+      g0(Eigen::VectorXd::Zero(3 * nq)),
+      g1(Eigen::VectorXd::Zero(3 * nq)),
+      J(Eigen::MatrixXd::Zero(nq + 6, 2 * nq)),
+      JtD(Eigen::MatrixXd::Zero(2 * nq, nq + 6)),
+      Hv(Eigen::MatrixXd::Zero(nq, nq)) {
+  for (DynamicsWeights* w : {&dw, &dwf}) {
+    w->y.setZero(nq), w->d2u.setZero(nq);
+    w->z.setZero(), w->d2W.setZero();
+  }
+}
+
 MotionProblem::MotionProblem(const Case& c, const Model& model)
     : c_(c), model_(model), spline_(c.npj),
       friction_(dynamics::JointFriction::from_model(model, c.cr, c.ud_scale, c.uv_scale)) {
@@ -116,7 +134,12 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   all_joints_.resize(nq);
   for (int k = 0; k < nq; ++k) all_joints_[k] = k;
   P_.resize(spline_.num_params(), nq);
-  cq_.resize(nq), cqd_.resize(nq), cqdd_.resize(nq);
+  // Per-thread workspace, sized once here: lagrangian_hessian runs its instants on threads_ threads.
+  threads_ = std::max(1, c.threads);
+  scratch_.assign(threads_, Scratch(nq));
+  hess_states_.assign(threads_, InstantState(model_));
+  for (InstantState& st : hess_states_) st.data.keep_body_inertias = true;  // for rnea_derivatives_update
+  hess_sA_.resize(3 * nq, nq * 4);
   build_instants();
   build_rows();
 }
@@ -389,8 +412,7 @@ void MotionProblem::objective_gradient(const double* x, double* grad) {
   const double tf_now = tf(x);
   for (size_t i = 0; i < instants_.size(); ++i)  // C = tf · Σ w_i g_i: the objective share of each instant
     if (quad_weight_[i] != 0.0)
-      add_instant_lagrangian_gradient(static_cast<int>(i), instants_[i], tf_now, 1.0, nullptr, cq_.data(), cqd_.data(),
-                                      cqdd_.data(), grad);
+      add_instant_lagrangian_gradient(static_cast<int>(i), instants_[i], tf_now, 1.0, nullptr, scratch_[0], grad);
 }
 
 Vector6 MotionProblem::contact_coefficients(Kind k) const {
@@ -443,7 +465,8 @@ double MotionProblem::row_value(const Row& r, const InstantState& st) const {
   return 0.0;
 }
 
-void MotionProblem::row_gradient(const Row& r, InstantState& st, double* cq, double* cqd, double* cqdd) const {
+void MotionProblem::row_gradient(const Row& r, InstantState& st, Scratch& s, double* cq, double* cqd,
+                                 double* cqdd) const {
   const auto& d = st.data;
   const int n = static_cast<int>(r.joints.size());
   std::fill(cq, cq + n, 0.0), std::fill(cqd, cqd + n, 0.0), std::fill(cqdd, cqdd + n, 0.0);
@@ -485,9 +508,7 @@ void MotionProblem::row_gradient(const Row& r, InstantState& st, double* cq, dou
     case Kind::kPosition:
     case Kind::kHalfSpace: {
       const int link = r.kind == Kind::kPosition ? position_link_[r.index] : half_space_link_[r.index];
-      // Per-thread scratch: row_gradient runs in parallel in lagrangian_hessian.
-      thread_local Eigen::Matrix<double, 6, Eigen::Dynamic> J_link;
-      J_link.resize(6, model_.nq);
+      Eigen::Matrix<double, 6, Eigen::Dynamic>& J_link = s.J_link;
       dynamics::link_jacobian(model_, d, link, J_link);
       for (int e = 0; e < n; ++e) {
         const Vector3 v = J_link.col(r.joints[e]).tail<3>();
@@ -497,8 +518,7 @@ void MotionProblem::row_gradient(const Row& r, InstantState& st, double* cq, dou
     }
     case Kind::kCom:
     case Kind::kComEqual: {
-      thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
-      J_com.resize(3, model_.nq);
+      Eigen::Matrix<double, 3, Eigen::Dynamic>& J_com = s.J_com;
       dynamics::center_of_mass_jacobian(model_, st.data, J_com);  // uses st.data's scratch
       for (int e = 0; e < n; ++e) cq[e] = J_com(r.component, r.joints[e]);
       return;
@@ -530,41 +550,41 @@ void MotionProblem::jacobian(const double* x, double* values) {
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   const double tf_now = tf(x);
+  Scratch& s = scratch_[0];
+  const Eigen::VectorXd &cq = s.cq, &cqd = s.cqd, &cqdd = s.cqdd;
   for (const Row& r : rows_) {
     InstantState& st = instants_[r.instant];
-    row_gradient(r, st, cq_.data(), cqd_.data(), cqdd_.data());
+    row_gradient(r, st, s, s.cq.data(), s.cqd.data(), s.cqdd.data());
     int e = r.jac_begin;
     const int n = static_cast<int>(r.joints.size());
     if (r.instant2 >= 0) {  // q-only rows (kComEqual): ∂/∂p = cq_a w_a(p) − cq_b w_b(p)
       InstantState& st2 = instants_[r.instant2];
-      thread_local Eigen::VectorXd cq2, cqd2, cqdd2;
-      cq2.resize(model_.nq), cqd2.resize(model_.nq), cqdd2.resize(model_.nq);
-      row_gradient(r, st2, cq2.data(), cqd2.data(), cqdd2.data());
+      const Eigen::VectorXd& cq2 = s.cq2;
+      row_gradient(r, st2, s, s.cq2.data(), s.cqd2.data(), s.cqdd2.data());
       for (int k = 0; k < n; ++k)
-        for (int l : r.live2) values[e++] = cq_[k] * weight_of(st, l) - cq2[k] * weight_of(st2, l);
+        for (int l : r.live2) values[e++] = cq[k] * weight_of(st, l) - cq2[k] * weight_of(st2, l);
       continue;
     }
     for (int k = 0; k < n; ++k)
       for (int l = 0; l < st.w.count; ++l)
-        values[e++] = cq_[k] * st.w.w[l] + cqd_[k] * st.w.dw[l] / tf_now + cqdd_[k] * st.w.ddw[l] / (tf_now * tf_now);
+        values[e++] = cq[k] * st.w.w[l] + cqd[k] * st.w.dw[l] / tf_now + cqdd[k] * st.w.ddw[l] / (tf_now * tf_now);
     if (r.tf_dependent && c_.tf_free) {
       double d = 0.0;  // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf
-      for (int k = 0; k < n; ++k) d -= (cqd_[k] * st.qd[r.joints[k]] + 2.0 * cqdd_[k] * st.qdd[r.joints[k]]) / tf_now;
+      for (int k = 0; k < n; ++k) d -= (cqd[k] * st.qd[r.joints[k]] + 2.0 * cqdd[k] * st.qdd[r.joints[k]]) / tf_now;
       values[e++] = d;
     }
   }
 }
 
 void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                           const double* lambda, double* cq, double* cqd, double* cqdd,
-                                           double* out) const {
+                                           const double* lambda, Scratch& s, double* out) const {
   const int nq = model_.nq;
   Eigen::Map<Eigen::VectorXd> g(out, 3 * nq);
   g.setZero();
   if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
     // Objective share: tf · w_i · φ(u, q̇), u = u(q, q̇, q̈).
     const auto& u = st.data.tau;
-    thread_local Eigen::VectorXd dphi_du;  // scratch, sized once per thread
+    Eigen::VectorXd& dphi_du = s.dphi_du;
     if (c_.criterion == Criterion::kEnergy) dphi_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
     else dphi_du = 2.0 * u;
     const double scale = sigma * tf_now * wq;
@@ -574,13 +594,14 @@ void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_no
     g.segment(2 * nq, nq).noalias() += scale * (st.data.dtau_dqdd.transpose() * dphi_du);
   }
   if (!lambda) return;  // the objective alone
-  for_each_row_at(i, lambda, [&](const Row& row, double l) { add_row_state_gradient(row, st, l, cq, cqd, cqdd, out); });
+  for_each_row_at(i, lambda, [&](const Row& row, double l) { add_row_state_gradient(row, st, l, s, out); });
 }
 
-void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, double scale, double* cq,
-                                           double* cqd, double* cqdd, double* out) const {
+void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s,
+                                           double* out) const {
   const int nq = model_.nq;
-  row_gradient(row, st, cq, cqd, cqdd);
+  const double *cq = s.cq.data(), *cqd = s.cqd.data(), *cqdd = s.cqdd.data();
+  row_gradient(row, st, s, s.cq.data(), s.cqd.data(), s.cqdd.data());
   const int n = static_cast<int>(row.joints.size());
   for (int k = 0; k < n; ++k) {
     const int j = row.joints[k];
@@ -589,12 +610,10 @@ void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, dou
 }
 
 void MotionProblem::add_instant_lagrangian_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                                    const double* lambda, double* cq, double* cqd, double* cqdd,
-                                                    double* out) const {
+                                                    const double* lambda, Scratch& s, double* out) const {
   const int np = spline_.num_params(), nq = model_.nq;
-  thread_local Eigen::VectorXd g;  // ∂ℓ_i/∂(q, q̇, q̈), sized once per thread
-  g.resize(3 * nq);
-  instant_state_gradient(i, st, tf_now, sigma, lambda, cq, cqd, cqdd, g.data());
+  Eigen::VectorXd& g = s.g;  // ∂ℓ_i/∂(q, q̇, q̈)
+  instant_state_gradient(i, st, tf_now, sigma, lambda, s, g.data());
   // q = Σ w_l p_l, q̇ = Σ w'_l p_l / tf, q̈ = Σ w''_l p_l / tf² (eq. 10).
   for (int j = 0; j < nq; ++j)
     for (int l = 0; l < st.w.count; ++l)
@@ -647,8 +666,7 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
 }
 
 void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                           const double* lambda, DynamicsWeights& dw, double* cq, double* cqd,
-                                           double* cqdd, double* out) const {
+                                           const double* lambda, DynamicsWeights& dw, Scratch& s, double* out) const {
   const int nq = model_.nq;
   // The rows through u and W, and the criterion: y·∂u/∂s + z·∂W/∂s (rnea_vjp), plus the explicit
   // q̇ term of u·q̇ (eq. 20).
@@ -668,18 +686,14 @@ void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_no
       case Kind::kCopYMin:     // through W alone: in z
       case Kind::kJointLimit:
       case Kind::kVelocity: return;  // linear in q or q̇: constant gradients
-      default: add_row_state_gradient(row, st, l, cq, cqd, cqdd, out);  // functions of q: position, half-space, CoM, orientation
+      default: add_row_state_gradient(row, st, l, s, out);  // functions of q: position, half-space, CoM, orientation
     }
   });
 }
 
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
-  const int threads = std::max(1, c_.threads);
-  if (static_cast<int>(hess_states_.size()) != threads) {
-    hess_states_.assign(threads, InstantState(model_));
-    for (InstantState& st : hess_states_) st.data.keep_body_inertias = true;  // for rnea_derivatives_update
-  }
+  const int threads = threads_;  // hess_states_ and scratch_ hold one element per thread
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   const double tf0 = tf(x);
@@ -703,18 +717,17 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   hess_state_.resize(count);
 #pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
   for (int i = 0; i < count; ++i) {
-    InstantState& st = hess_states_[threads > 1 ? omp_get_thread_num() : 0];
-    thread_local std::vector<double> c1, c2, c3;
-    thread_local Eigen::VectorXd g0, g1;
-    thread_local Eigen::MatrixXd J, JtD, Hv;  // scratch, sized once per thread
-    thread_local DynamicsWeights dw, dwf;
-    c1.resize(nq), c2.resize(nq), c3.resize(nq), g0.resize(3 * nq), g1.resize(3 * nq);
-    J.resize(nq + 6, 2 * nq), JtD.resize(2 * nq, nq + 6), Hv.resize(nq, nq);
+    const int t = threads > 1 ? omp_get_thread_num() : 0;
+    InstantState& st = hess_states_[t];
+    Scratch& s = scratch_[t];
+    Eigen::VectorXd &g0 = s.g0, &g1 = s.g1;
+    Eigen::MatrixXd &J = s.J, &JtD = s.JtD, &Hv = s.Hv;
+    DynamicsWeights &dw = s.dw, &dwf = s.dwf;
     Eigen::MatrixXd& Hs = hess_state_[i];
     Hs.resize(3 * nq, 3 * nq);
     InstantState& base = instants_[i];
     // dw: the weights at the instant's state, kept for the (q̇, q̈) block below; dwf: at the differenced states.
-    hessian_state_gradient(i, base, tf0, sigma, lambda, dw, c1.data(), c2.data(), c3.data(), g0.data());
+    hessian_state_gradient(i, base, tf0, sigma, lambda, dw, s, g0.data());
     st.s = base.s;
     st.w = base.w;
     st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
@@ -728,7 +741,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
         const int changed[2] = {d - 1, d};
         dynamics::rnea_derivatives_update(model_, st.data, friction_, st.q, st.qd, st.qdd, changed, false);
       }
-      hessian_state_gradient(i, st, tf0, sigma, lambda, dwf, c1.data(), c2.data(), c3.data(), g1.data());
+      hessian_state_gradient(i, st, tf0, sigma, lambda, dwf, s, g1.data());
       Hs.col(d) = (g1 - g0) / h;
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
@@ -753,8 +766,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   }
   Eigen::MatrixXd& H = hess_;
   H.setZero(n_, n_);
-  thread_local Eigen::MatrixXd HsA;
-  HsA.resize(3 * nq, nq * 4);
+  Eigen::MatrixXd& HsA = hess_sA_;
   for (int i = 0; i < count; ++i) {
     const InstantState& base = instants_[i];
     const Eigen::MatrixXd& Hs = hess_state_[i];
@@ -779,8 +791,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
 
   if (c_.tf_free) {
     // The tf column: forward difference of every instant's share of ∇L (tf enters every instant).
-    thread_local std::vector<double> c1, c2, c3;
-    c1.resize(nq), c2.resize(nq), c3.resize(nq);
+    Scratch& s = scratch_[0];
     InstantState& st = hess_states_[0];
     const double h = kRelStep * std::max(1.0, std::abs(tf0));
     Eigen::VectorXd& col = hess_tf_col_;  // P_ holds x's parameters (ensure above)
@@ -788,13 +799,12 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     col.setZero(n_);
     for (int i = 0; i < count; ++i) {
       share.setZero(n_);
-      add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, c1.data(), c2.data(), c3.data(),
-                                      share.data());
+      add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, s, share.data());
       st.s = instants_[i].s;
       st.w = instants_[i].w;
       set_state(st, P_, tf0 + h);
       compute(st, true);
-      add_instant_lagrangian_gradient(i, st, tf0 + h, sigma, lambda, c1.data(), c2.data(), c3.data(), col.data());
+      add_instant_lagrangian_gradient(i, st, tf0 + h, sigma, lambda, s, col.data());
       col -= share;
     }
     col /= h;

@@ -141,8 +141,10 @@ class MotionProblem {
   void set_state(InstantState& st, const Eigen::MatrixXd& P, double tf) const;
   void compute(InstantState& st, bool derivatives) const;
   double row_value(const Row& r, const InstantState& st) const;
-  /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints.
-  void row_gradient(const Row& r, InstantState& st, double* cq, double* cqd, double* cqdd) const;
+  struct Scratch;
+  /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd. Uses s.J_link, s.J_com
+  /// and st.data's scratch (CoM rows).
+  void row_gradient(const Row& r, InstantState& st, Scratch& s, double* cq, double* cqd, double* cqdd) const;
   double integrand(const InstantState& st, Criterion criterion) const;
   double integral(const double* x, Criterion criterion);
   Vector6 contact_coefficients(Kind k) const;
@@ -167,18 +169,19 @@ class MotionProblem {
   Eigen::VectorXd x_cache_;
   bool values_valid_ = false, derivatives_valid_ = false;
   Eigen::MatrixXd P_;
-  Eigen::VectorXd cq_, cqd_, cqdd_;
   std::vector<std::vector<int>> rows_at_instant_;     // per instant, its rows (a two-instant row at both)
   // Hessian scratch.
+  int threads_ = 1;                                   // max(1, case.threads), read at construction
   std::vector<InstantState> hess_states_;             // one scratch state per thread
   Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
+  Eigen::MatrixXd hess_sA_;                           // one instant's Hs·A, 3nq × 4nq (live parameters)
   std::vector<Eigen::MatrixXd> hess_state_;           // per instant: ∂²ℓ_i/∂(q, q̇, q̈)², 3nq × 3nq
   Eigen::VectorXd hess_tf_col_, hess_tf_share_;       // the tf column; one instant's share of ∇L at x
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
-  /// term of instant i and the rows at i; `lambda` null: the objective's share only. cq, cqd, cqdd:
-  /// nq scratch values each.
-  void instant_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
-                              double* cq, double* cqd, double* cqdd, double* out) const;
+  /// term of instant i and the rows at i; `lambda` null: the objective's share only. Uses s.dphi_du
+  /// and add_row_state_gradient's scratch.
+  void instant_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
+                              double* out) const;
   /// ℓ_i's dependence on the joint torques u and the base wrench W: y = ∂ℓ/∂u, z = ∂ℓ/∂W, the
   /// (diagonal) curvatures ∂²ℓ/∂u², ∂²ℓ/∂W², and ∂²ℓ/∂u_j∂q̇_j. Must cover every row kind that
   /// depends on u or W (the Hessian test checks each family).
@@ -189,6 +192,21 @@ class MotionProblem {
   };
   void instant_dynamics_weights(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                 DynamicsWeights& out) const;
+  /// The workspace of one thread's evaluations, sized once at construction (nothing is allocated
+  /// per call); scratch_[t] is OpenMP thread t's. What it holds between calls means nothing.
+  struct Scratch {
+    explicit Scratch(int nq);
+    Eigen::VectorXd cq, cqd, cqdd;           // a row's ∂/∂q, ∂/∂q̇, ∂/∂q̈ (row_gradient's output), nq each
+    Eigen::VectorXd cq2, cqd2, cqdd2;        // the same at a two-instant row's second instant (jacobian)
+    Eigen::Matrix<double, 6, Eigen::Dynamic> J_link;  // link_jacobian of a position or half-space row, 6 × nq
+    Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;   // center_of_mass_jacobian of a CoM row, 3 × nq
+    Eigen::VectorXd dphi_du;                 // ∂φ/∂u of the criterion (instant_state_gradient), nq
+    Eigen::VectorXd g;                       // ∂ℓ_i/∂(q, q̇, q̈) (add_instant_lagrangian_gradient), 3nq
+    Eigen::VectorXd g0, g1;                  // Hessian: state gradients at the instant and at a moved q, 3nq
+    Eigen::MatrixXd J, JtD, Hv;              // Hessian: ∂(u, W)/∂(q̇, q̈), Jᵀ diag(∂²ℓ/∂(u, W)²), velocity_hessian
+    DynamicsWeights dw, dwf;                 // Hessian: weights at the instant and at a moved q
+  };
+  std::vector<Scratch> scratch_;             // one per thread (threads_); serial code uses scratch_[0]
   /// Calls f(row, l) for every row at instant i with a nonzero multiplier; l is the multiplier with
   /// the sign of the row's share at i (two-instant rows: value(instant) − value(instant2)).
   template <class F>
@@ -196,20 +214,20 @@ class MotionProblem {
     for (int r : rows_at_instant_[i])
       if (lambda[r] != 0.0) f(rows_[r], (rows_[r].instant2 == i ? -1.0 : 1.0) * lambda[r]);
   }
-  /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
-  void add_row_state_gradient(const Row& row, InstantState& st, double scale, double* cq, double* cqd,
-                              double* cqdd, double* out) const;
+  /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st. Uses s.cq, s.cqd, s.cqdd and
+  /// row_gradient's scratch.
+  void add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s, double* out) const;
   /// instant_state_gradient by another route, for the Hessian's differences along q, so without the
   /// terms constant in q (they cancel there: the linear rows, the actuator's q̇ term): the
   /// criterion and the rows through u and W as dynamics::rnea_vjp of instant_dynamics_weights, the
   /// rows that are functions of q by row_gradient. Reads no dtau_* matrix, so st may come from an
   /// update without them.
   void hessian_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
-                              DynamicsWeights& dw, double* cq, double* cqd, double* cqdd, double* out) const;
+                              DynamicsWeights& dw, Scratch& s, double* out) const;
   /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
-  /// weights, and the tf entry).
+  /// weights, and the tf entry). Uses s.g and instant_state_gradient's scratch.
   void add_instant_lagrangian_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
-                                       double* cq, double* cqd, double* cqdd, double* out) const;
+                                       Scratch& s, double* out) const;
   double eval_seconds_ = 0.0;
   int eval_count_ = 0;
 };
