@@ -44,8 +44,10 @@ fs::path fresh_dir(const std::string& tag) {
   return d;
 }
 
-/// Starts motopt ARGS (no shell), sends `sig` `delay` after its exec, and returns its raw wait status.
-int run_and_signal(const std::vector<std::string>& args, std::chrono::microseconds delay, int sig) {
+/// Starts motopt ARGS (no shell), sends `sig` `delay` after its exec, and returns its raw wait
+/// status; its stdout and stderr go to `log`.
+int run_and_signal(const std::vector<std::string>& args, std::chrono::microseconds delay, int sig,
+                   const std::string& log) {
   int exec_seen[2];
   if (::pipe2(exec_seen, O_CLOEXEC) != 0) return -1;
   const pid_t pid = ::fork();
@@ -53,7 +55,8 @@ int run_and_signal(const std::vector<std::string>& args, std::chrono::microsecon
     ::close(exec_seen[0]);
     if (::chdir(MOTOPT_SOURCE_DIR) != 0) ::_exit(125);
     const int null = ::open("/dev/null", O_RDWR);
-    ::dup2(null, 0), ::dup2(null, 1), ::dup2(null, 2);
+    const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(null, 0), ::dup2(out, 1), ::dup2(out, 2);
     std::vector<char*> argv{const_cast<char*>(MOTOPT_BINARY)};
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -82,7 +85,8 @@ int run_and_signal(const std::vector<std::string>& args, std::chrono::microsecon
   std::this_thread::sleep_for(delay);
   ::kill(pid, sig);
   int status = 0;
-  ::waitpid(pid, &status, 0);
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
   return status;
 }
 
@@ -145,10 +149,12 @@ TEST(CliExitStatusTest, AStopAtAnyMomentExits130AndTheRunResumes) {
   for (const int ms : {0, 1, 3, 10, 30, 100, 400}) {
     for (const int sig : {SIGTERM, SIGINT}) {
       SCOPED_TRACE("signal " + std::to_string(sig) + " after " + std::to_string(ms) + " ms");
-      const int st_run = run_and_signal(run, std::chrono::milliseconds(ms), sig);
-      EXPECT_TRUE(WIFEXITED(st_run) && WEXITSTATUS(st_run) == 130) << "run: wait status " << st_run;
-      const int st_solve = run_and_signal(solve, std::chrono::milliseconds(ms), sig);
-      EXPECT_TRUE(WIFEXITED(st_solve) && WEXITSTATUS(st_solve) == 130) << "solve: wait status " << st_solve;
+      const std::string log = (dir / "log").string();
+      const int st_run = run_and_signal(run, std::chrono::milliseconds(ms), sig, log);
+      EXPECT_TRUE(WIFEXITED(st_run) && WEXITSTATUS(st_run) == 130) << "run: wait status " << st_run << "\n" << slurp(log);
+      const int st_solve = run_and_signal(solve, std::chrono::milliseconds(ms), sig, log);
+      EXPECT_TRUE(WIFEXITED(st_solve) && WEXITSTATUS(st_solve) == 130) << "solve: wait status " << st_solve << "\n"
+                                                                        << slurp(log);
       EXPECT_FALSE(fs::exists(dir / "solve" / "result.json"));  // a stopped solve writes nothing
     }
   }

@@ -51,13 +51,26 @@ Worker spawn(const RunOptions& o, const std::string& request, int case_index) {
   // O_CLOEXEC: no worker may inherit another worker's pipe ends (it would hold its stdin open).
   if (pipe2(in, O_CLOEXEC) || pipe2(out, O_CLOEXEC) || pipe2(err, O_CLOEXEC)) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   const pid_t parent = getpid();
+  // The stop signals are held across the fork: a SIGTERM the runner sends a worker that has not
+  // yet reached its exec would otherwise run the runner's recording handler in the child and be
+  // lost, and the worker would solve on.
+  sigset_t stop, old_mask;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  sigprocmask(SIG_BLOCK, &stop, &old_mask);
   const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid < 0) {
+    sigprocmask(SIG_SETMASK, &old_mask, nullptr);
+    throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  }
   if (pid == 0) {
     // A worker dies with its runner (kill -9 of the runner leaves no orphan solving on).
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) _exit(127);
-    signal(SIGINT, SIG_IGN);  // Ctrl-C reaches the whole process group; the runner decides
+    signal(SIGINT, SIG_IGN);   // Ctrl-C reaches the whole process group; the runner decides
+    signal(SIGTERM, SIG_DFL);  // the runner's SIGTERM ends the worker
+    sigprocmask(SIG_SETMASK, &old_mask, nullptr);
     dup2(in[0], 0), dup2(out[1], 1), dup2(err[1], 2);
     for (int fd : {in[0], in[1], out[0], out[1], err[0], err[1]}) close(fd);
     // MUMPS may leave fort.6 in the working directory: give it a scratch one.
@@ -67,6 +80,7 @@ Worker spawn(const RunOptions& o, const std::string& request, int case_index) {
     execl(o.worker_executable.c_str(), o.worker_executable.c_str(), "worker", static_cast<char*>(nullptr));
     _exit(127);
   }
+  sigprocmask(SIG_SETMASK, &old_mask, nullptr);
   close(in[0]), close(out[1]), close(err[1]);
   Worker w;
   w.pid = pid;
