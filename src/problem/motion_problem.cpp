@@ -14,6 +14,14 @@
 namespace motopt::problem {
 namespace {
 
+/// The Hessian's index map: entry e of the lower triangle (row ≥ col), row-major, at (r, c).
+template <class F>
+void for_each_hessian_entry(int n, F&& f) {
+  int e = 0;
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c <= r; ++c) f(e++, r, c);
+}
+
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Ipopt treats |bound| ≥ 1e19 as no bound.
@@ -811,9 +819,11 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     H.row(n_ - 1) = col.transpose();
     H.col(n_ - 1) = col;
   }
-  int e = 0;
-  for (int r = 0; r < n_; ++r)
-    for (int c = 0; c <= r; ++c) values[e++] = 0.5 * (H(r, c) + H(c, r));
+  for_each_hessian_entry(n_, [&](int e, int r, int c) { values[e] = 0.5 * (H(r, c) + H(c, r)); });
+}
+
+void MotionProblem::hessian_structure(int* rows, int* cols) const {
+  for_each_hessian_entry(n_, [&](int e, int r, int c) { rows[e] = r, cols[e] = c; });
 }
 
 MotionProblem::Violations MotionProblem::violations(const double* x, double rate) {

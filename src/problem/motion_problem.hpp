@@ -86,6 +86,8 @@ class MotionProblem {
   /// difference (derivation in the .cpp).
   void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values);
   int num_hessian_nonzeros() const { return n_ * (n_ + 1) / 2; }
+  /// Row and column of each value lagrangian_hessian writes (the same index map fills both).
+  void hessian_structure(int* rows, int* cols) const;
 
   /// Duration and parameter matrix (params × nq, a view of x) of a variable vector.
   double tf(const double* x) const { return c_.tf_free ? x[n_ - 1] : c_.tf; }

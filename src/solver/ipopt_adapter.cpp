@@ -85,14 +85,12 @@ bool IpoptAdapter::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt:
   return all_finite(values, nele_jac);
 }
 
-bool IpoptAdapter::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+bool IpoptAdapter::eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
                           const Ipopt::Number* lambda, bool, Ipopt::Index nele_hess, Ipopt::Index* iRow,
                           Ipopt::Index* jCol, Ipopt::Number* values) {
   if (!exact_hessian_) return false;
   if (!values) {
-    int e = 0;
-    for (int r = 0; r < n; ++r)
-      for (int c = 0; c <= r; ++c) iRow[e] = r, jCol[e++] = c;
+    problem_.hessian_structure(iRow, jCol);
     return true;
   }
   problem_.lagrangian_hessian(x, obj_factor, lambda, values);
