@@ -105,7 +105,9 @@ TEST(CliExitStatusTest, NoOrUnknownCommandPrintsTheUsageAndExits2) {
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("Usage:"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("Subcommands:"), std::string::npos) << r.err;
-    if (!args.empty()) EXPECT_NE(r.err.find("unknown command '" + args.substr(0, args.find(' ')) + "'"), std::string::npos);
+    if (!args.empty()) {
+      EXPECT_NE(r.err.find("unknown command '" + args.substr(0, args.find(' ')) + "'"), std::string::npos);
+    }
   }
 }
 

@@ -1,9 +1,7 @@
 // motopt dynamics: inverse dynamics of one state, printed as JSON.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <set>
-#include <fstream>
 #include <iostream>
 
 #include <nlohmann/json.hpp>

@@ -28,8 +28,7 @@ struct SolveCommandOptions {
 int run_solve(const SolveCommandOptions& o) {
   check_sample_rate(o.rate);
   problem::Case c = problem::load_case(o.case_file, o.overrides);
-  if (o.threads < 0 || o.threads > problem::kMaxThreads)
-    throw InputError("--threads: must be in [1, " + std::to_string(problem::kMaxThreads) + "], got " + std::to_string(o.threads));
+  check_threads_option(o.threads);
   // One solve alone may use every core (per-instant dynamics and Hessian columns in parallel; the
   // result does not depend on the thread count).
   c.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());

@@ -2,13 +2,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <map>
 #include <set>
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/output.hpp"
 #include "model/errors.hpp"
 #include "model/stop_signal.hpp"
 #include "store/database.hpp"
@@ -95,8 +95,7 @@ int run_run(const RunCommandOptions& o) {
     throw InputError("--jobs: must be in [1, " + std::to_string(study::kMaxJobs) + "] (default: all cores), got " +
                      std::to_string(o.jobs));
   const int jobs = o.jobs > 0 ? o.jobs : cores;
-  if (o.threads < 0 || o.threads > problem::kMaxThreads)
-    throw InputError("--threads: must be in [1, " + std::to_string(problem::kMaxThreads) + "], got " + std::to_string(o.threads));
+  check_threads_option(o.threads);
   if (!(o.timeout >= 0) || !std::isfinite(o.timeout)) throw InputError("--timeout: must be a number of seconds ≥ 0");
   int threads = std::max(1, o.threads);
   if (jobs * threads > cores) {

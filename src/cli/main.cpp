@@ -17,25 +17,17 @@
 
 namespace {
 
-sigset_t stop_signals() {
-  sigset_t stop;
-  sigemptyset(&stop);
-  sigaddset(&stop, SIGINT);
-  sigaddset(&stop, SIGTERM);
-  return stop;
-}
-
 // Runs before any shared library's initializer (ELF .preinit_array): when motopt-core is started
 // directly (not by the launcher), SIGINT and SIGTERM are held from then until main has installed
 // its handlers, and delivered to them.
 void hold_stop_signals() {
-  const sigset_t stop = stop_signals();
+  const sigset_t stop = motopt::stop_signal_set();
   sigprocmask(SIG_BLOCK, &stop, nullptr);
 }
 __attribute__((section(".preinit_array"), used)) void (*const hold_stop_signals_at_start)() = hold_stop_signals;
 
 void release_stop_signals() {
-  const sigset_t stop = stop_signals();
+  const sigset_t stop = motopt::stop_signal_set();
   sigprocmask(SIG_UNBLOCK, &stop, nullptr);
 }
 

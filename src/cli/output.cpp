@@ -24,6 +24,11 @@ void check_sample_rate(double rate) {
   }
 }
 
+void check_threads_option(int threads) {
+  if (threads < 0 || threads > problem::kMaxThreads)
+    throw InputError("--threads: must be in [1, " + std::to_string(problem::kMaxThreads) + "], got " + std::to_string(threads));
+}
+
 void make_output_folder(const std::string& dir, const std::string& what) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

@@ -16,6 +16,9 @@ namespace motopt::cli {
 /// Throws InputError naming --rate.
 void check_sample_rate(double rate);
 
+/// --threads: 0 (the default: chosen by motopt) or in [1, problem::kMaxThreads]. Throws InputError.
+void check_threads_option(int threads);
+
 /// Creates the folder `dir` and its parents. Throws InputError naming `what` (e.g. "--out") and
 /// the folder when it cannot (a parent is a file, no permission).
 void make_output_folder(const std::string& dir, const std::string& what);

@@ -21,4 +21,12 @@ void install_stop_handlers() {
 
 int stop_signal() { return g_stop_signal; }
 
+sigset_t stop_signal_set() {
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  return stop;
+}
+
 }  // namespace motopt

@@ -2,6 +2,8 @@
 // SIGINT/SIGTERM as a request to stop: the handler only records the signal, and long loops (the
 // study runner, an Ipopt solve, a query) poll it and end cleanly, so the command exits 130 with
 // every finished result kept.
+#include <signal.h>
+
 namespace motopt {
 
 /// Exit status of a command stopped by SIGINT or SIGTERM (128 + SIGINT, the shell's convention).
@@ -13,5 +15,8 @@ void install_stop_handlers();
 
 /// The signal that asked motopt to stop (SIGINT or SIGTERM), 0 when none.
 int stop_signal();
+
+/// {SIGINT, SIGTERM}, for sigprocmask: held while no handler of theirs may run.
+sigset_t stop_signal_set();
 
 }  // namespace motopt

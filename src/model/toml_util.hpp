@@ -3,11 +3,8 @@
 // key. Shared by the actuator sidecar (model), case files (problem) and study files (study).
 #include <charconv>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <set>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -52,10 +49,13 @@ inline toml::table parse_text(const std::string& text, const std::string& path) 
 }
 
 /// Parses a TOML file: unreadable (read_text_file), a syntax error "FILE:LINE:COL: message", or
-/// no key at all (an empty file: every motopt file needs some) are InputErrors naming it.
-inline toml::table parse_file(const std::string& path) {
-  toml::table t = parse_text(read_text_file(path), path);
+/// no key at all (an empty file: every motopt file needs some) are InputErrors naming it. The
+/// file's text goes to `text_out` when given.
+inline toml::table parse_file(const std::string& path, std::string* text_out = nullptr) {
+  std::string text = read_text_file(path);
+  toml::table t = parse_text(text, path);
   if (t.empty()) throw InputError(path + ": empty file (no TOML keys)");
+  if (text_out) *text_out = std::move(text);
   return t;
 }
 

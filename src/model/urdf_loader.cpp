@@ -1,9 +1,6 @@
 // URDF → Model: fixed-joint merging, re-rooting at the support link, actuator sidecar.
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <array>
 #include <functional>
 #include <set>

@@ -50,7 +50,7 @@ std::string resolve(const std::string& base_dir, const std::string& p) {
   return (std::filesystem::path(base_dir) / path).lexically_normal().string();
 }
 
-/// `what` ("m", "deg") names the unit in the message.
+/// |v| ≤ max_abs, else an InputError naming the key; `unit` ("m", "deg") is for the message.
 void check_magnitude(double v, double max_abs, const std::string& unit, const std::string& file, const toml::node* n,
                      const std::string& key) {
   if (std::fabs(v) > max_abs)

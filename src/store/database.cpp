@@ -946,6 +946,12 @@ int past_deadline(void* user) {
   return 1;  // interrupts the statement: SQLITE_INTERRUPT
 }
 
+/// A result code that is the database's fault (locked, corrupt, not a database), not the SQL's.
+bool database_fault(int rc) {
+  const int primary = rc & 0xff;
+  return primary == SQLITE_BUSY || primary == SQLITE_LOCKED || primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB;
+}
+
 /// The first word of a statement, upper-case ("DROP", "VACUUM"), for the message.
 std::string first_keyword(const char* sql) {
   std::string w;
@@ -996,9 +1002,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
     Stmt s(raw, sqlite3_finalize);
     if (rc == SQLITE_OK) return s;
     if (!guard.refused.empty()) throw denied(start);
-    if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED || (rc & 0xff) == SQLITE_CORRUPT ||
-        (rc & 0xff) == SQLITE_NOTADB)
-      fail(db_, rc, path_, "query");
+    if (database_fault(rc)) fail(db_, rc, path_, "query");
     throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
   };
   const char* next = sql.c_str();
@@ -1031,9 +1035,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
       if (guard.timed_out)
         throw InputError(path_ + ": query stopped after the " + shortest(limits.timeout) + " s limit (--timeout)");
       if (!guard.refused.empty()) throw denied(sqlite3_sql(raw));
-      if ((step & 0xff) == SQLITE_BUSY || (step & 0xff) == SQLITE_LOCKED || (step & 0xff) == SQLITE_CORRUPT ||
-          (step & 0xff) == SQLITE_NOTADB)
-        fail(db_, step, path_, "query");
+      if (database_fault(step)) fail(db_, step, path_, "query");
       throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
     }
     if (static_cast<int64_t>(t.rows.size()) >= limits.max_rows)

@@ -54,10 +54,8 @@ Worker spawn(const RunOptions& o, const std::string& request, int case_index) {
   // The stop signals are held across the fork: a SIGTERM the runner sends a worker that has not
   // yet reached its exec would otherwise run the runner's recording handler in the child and be
   // lost, and the worker would solve on.
-  sigset_t stop, old_mask;
-  sigemptyset(&stop);
-  sigaddset(&stop, SIGINT);
-  sigaddset(&stop, SIGTERM);
+  const sigset_t stop = stop_signal_set();
+  sigset_t old_mask;
   sigprocmask(SIG_BLOCK, &stop, &old_mask);
   const pid_t pid = fork();
   if (pid < 0) {

@@ -167,9 +167,7 @@ problem::Case parse_case_text(const std::string& toml_text, const std::string& o
 Study load_study(const std::string& path) {
   Study st;
   st.file = path;
-  st.text = tu::read_text_file(path);
-  toml::table doc = tu::parse_text(st.text, path);
-  if (doc.empty()) throw InputError(path + ": empty file (no TOML keys)");
+  toml::table doc = tu::parse_file(path, &st.text);
   const bool case_file = !doc.contains("base") && doc.contains("robot");
   if (case_file) {
     // A case file is a study of one case: itself.
