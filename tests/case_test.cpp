@@ -8,6 +8,9 @@
 
 #include "model/errors.hpp"
 #include "problem/case.hpp"
+#include "problem/constraints/half_space.hpp"
+#include "problem/constraints/orientation.hpp"
+#include "problem/constraints/position.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 
@@ -31,7 +34,7 @@ std::string error_of(const std::string& path) {
     const Model m = solver::load_case_model(c);
     MotionProblem p(c, m);
     Case quick = c;
-    quick.max_iter = 0;
+    quick.solver.max_iter = 0;
     solver::solve(quick, m);
   } catch (const InputError& e) {
     return e.what();
@@ -76,9 +79,9 @@ TEST(Case, OverridesSetAnyKeyByDottedPathAndRejectTypos) {
   const Case c = load_case(kick, {"friction.cr=12.5", "constraints.position[1].position=[0.3, 0.19, 0.22]",
                                   "constraints.com_equal[0].axes=\"xz\"", "solver.hessian=lbfgs"});
   EXPECT_DOUBLE_EQ(c.cr, 12.5);
-  EXPECT_DOUBLE_EQ(c.positions[1].position.x(), 0.3);
-  EXPECT_EQ(c.com_equalities[0].axes, "xz");
-  EXPECT_EQ(c.hessian, "lbfgs");  // a bare word is a string
+  EXPECT_DOUBLE_EQ(c.constraint<PositionsSpec>()->positions[1].position.x(), 0.3);
+  EXPECT_EQ(c.constraint<PositionsSpec>()->com_equalities[0].axes, "xz");
+  EXPECT_EQ(c.solver.hessian, "lbfgs");  // a bare word is a string
   EXPECT_THROW(load_case(kick, {"friction.crr=1"}), InputError);
   EXPECT_THROW(load_case(kick, {"constraints.position[7].at=0.5"}), InputError);
   EXPECT_THROW(load_case(kick, {"no_equals_sign"}), InputError);
@@ -173,10 +176,10 @@ point = [0.0, 0.25, 0.0]
 mu_init = 0.123456789
 bound_push = 1e-10
 )"));
-  EXPECT_EQ(c.ipopt_options.at("mu_init"), "0.123456789");  // was "0.123457"
-  EXPECT_EQ(std::stod(c.ipopt_options.at("bound_push")), 1e-10);
-  ASSERT_EQ(c.half_spaces.size(), 1u);
-  EXPECT_EQ(c.half_spaces[0].normal, Vector3::UnitX());  // Eigen's norm() overflowed to inf: a zero normal
+  EXPECT_EQ(c.solver.ipopt_options.at("mu_init"), "0.123456789");  // was "0.123457"
+  EXPECT_EQ(std::stod(c.solver.ipopt_options.at("bound_push")), 1e-10);
+  ASSERT_EQ(c.constraint<HalfSpacesSpec>()->half_spaces.size(), 1u);
+  EXPECT_EQ(c.constraint<HalfSpacesSpec>()->half_spaces[0].normal, Vector3::UnitX());  // Eigen's norm() overflowed to inf: a zero normal
 }
 
 TEST(Case, AFileThatIsADirectoryMissingOrEmptyIsOneErrorNamingIt) {
@@ -254,11 +257,11 @@ TEST(Case, OverridesTakeTomlValuesAndBareWordsAsStrings) {
   const std::string kick = std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml";
   const Case c = load_case(kick, {"solver.hessian=lbfgs-then-exact", "robot.support_link=RLEG_LINK5",
                                   "motion.npj=11", "friction.cr=2e1", "solver.ipopt.linear_solver=mumps"});
-  EXPECT_EQ(c.hessian, "lbfgs-then-exact");
+  EXPECT_EQ(c.solver.hessian, "lbfgs-then-exact");
   EXPECT_EQ(c.support_link, "RLEG_LINK5");
   EXPECT_EQ(c.npj, 11);
   EXPECT_EQ(c.cr, 20.0);
-  EXPECT_EQ(c.ipopt_options.at("linear_solver"), "mumps");
+  EXPECT_EQ(c.solver.ipopt_options.at("linear_solver"), "mumps");
   // A value of the wrong type is then the case parser's error, naming the file and key.
   try {
     load_case(kick, {"motion.npj=many"});
@@ -274,9 +277,9 @@ TEST(Case, ResolvedTableParsesBackToTheSameCase) {
   std::ostringstream a, b;
   a << c.resolved, b << again.resolved;
   EXPECT_EQ(a.str(), b.str());
-  EXPECT_EQ(again.positions.size(), 2u);
-  EXPECT_EQ(again.orientations.size(), 2u);
-  EXPECT_EQ(again.half_spaces.size(), 4u);
+  EXPECT_EQ(again.constraint<PositionsSpec>()->positions.size(), 2u);
+  EXPECT_EQ(again.constraint<OrientationsSpec>()->orientations.size(), 2u);
+  EXPECT_EQ(again.constraint<HalfSpacesSpec>()->half_spaces.size(), 4u);
 }
 
 }  // namespace

@@ -72,10 +72,10 @@ void check_derivatives(MotionProblem& p, const std::vector<double>& x0) {
     for (int i = 0; i < n; ++i) {
       if (!declared(r, i))
         ASSERT_LT(std::abs(J_fd(r, i)), 1e-7 * rscale)
-            << "undeclared nonzero: row " << r << " (" << family_name(p.row_family(r)) << "), variable " << i;
+            << "undeclared nonzero: row " << r << " (" << p.row_family(r) << "), variable " << i;
       else
         ASSERT_NEAR(J_analytic(r, i), J_fd(r, i), kRelTol * rscale)
-            << "row " << r << " (" << family_name(p.row_family(r)) << "), variable " << i;
+            << "row " << r << " (" << p.row_family(r) << "), variable " << i;
     }
   }
 }
@@ -128,11 +128,10 @@ TEST(MotionProblem, ComEqualityRowsCompareTheCentreOfMassAtTwoInstants) {
 TEST(MotionProblem, EveryFamilyHasRowsInTheKick) {
   Fixture f;
   MotionProblem p(f.c, f.model);
-  std::set<Family> seen;
+  std::set<std::string> seen;
   for (int r = 0; r < p.num_constraints(); ++r) seen.insert(p.row_family(r));
-  for (Family fam : {Family::kJointLimits, Family::kActuator, Family::kVelocity, Family::kContact, Family::kPosition,
-                     Family::kHalfSpace, Family::kOrientation})
-    EXPECT_TRUE(seen.count(fam)) << family_name(fam);
+  for (const char* fam : {"joint_limits", "actuator", "velocity", "contact", "position", "half_space", "orientation"})
+    EXPECT_TRUE(seen.count(fam)) << fam;
   // 30 joints × 5 parameters + tf (paper: 151 parameters).
   EXPECT_EQ(p.num_variables(), 151);
 }
@@ -193,19 +192,20 @@ TEST(MotionProblem, LagrangianHessianMatchesDifferencesOfTheGradient) {
                      {"motion.npj=7", "discretization.constraint_instants=5", "discretization.integration_points=21"});
   const Model model = solver::load_case_model(c);
   for (int threads : {1, 2}) {
-    c.threads = threads;
+    c.solver.threads = threads;
     MotionProblem p(c, model);
     std::mt19937 rng(21);
     const std::vector<double> x = random_point(p, rng), lambda = random_multipliers(p, rng);
     check_hessian(p, x, 0.7, lambda, "Lagrangian, threads " + std::to_string(threads));
     if (threads == 2) continue;
     check_hessian(p, x, 1.0, std::vector<double>(lambda.size(), 0.0), "criterion alone");
-    for (int f = 0; f < static_cast<int>(Family::kCount); ++f) {
+    for (const ConstraintEntry& e : constraint_registry()) {
       std::vector<double> only(lambda.size(), 0.0);
+      int rows = 0;
       for (int r = 0; r < p.num_constraints(); ++r)
-        if (static_cast<int>(p.row_family(r)) == f) only[r] = lambda[r];
-      if (f == static_cast<int>(Family::kJointLimits)) continue;  // linear rows: no curvature
-      check_hessian(p, x, 0.0, only, std::string(family_name(static_cast<Family>(f))) + " rows alone");
+        if (std::string(p.row_family(r)) == e.name) only[r] = lambda[r], ++rows;
+      if (rows == 0 || std::string(e.name) == "joint_limits") continue;  // none in the kick; linear rows
+      check_hessian(p, x, 0.0, only, std::string(e.name) + " rows alone");
     }
   }
 }
@@ -232,7 +232,7 @@ TEST(MotionProblem, LagrangianHessianIsBitwiseTheSameWithOneAndTwoThreads) {
   const Model model = solver::load_case_model(c);
   std::vector<std::vector<double>> H;
   for (int threads : {1, 2}) {
-    c.threads = threads;
+    c.solver.threads = threads;
     MotionProblem p(c, model);
     std::mt19937 rng(31);
     const std::vector<double> x = random_point(p, rng), lambda = random_multipliers(p, rng);

@@ -125,14 +125,15 @@ TEST(Solve, KickWithAndWithoutKneeBendConvergesToOptimalSolutionFound) {
 
 TEST(Solve, KickDenseCheckShowsSmallViolationsBetweenInstants) {
   const auto& k = kick_outcome();
-  for (const SolveResult* r : {&k.bent, &k.straight})
-    for (int f = 0; f < static_cast<int>(problem::Family::kCount); ++f) {
-      if (!r->violations.present[f]) continue;
-      EXPECT_LT(r->violations.at_instants[f], 1e-6) << problem::family_name(static_cast<problem::Family>(f));
+  for (const SolveResult* r : {&k.bent, &k.straight}) {
+    EXPECT_EQ(r->violations.size(), 7u);  // every family of the kick with rows
+    for (const problem::FamilyViolation& v : r->violations) {
+      EXPECT_LT(v.at_instants, 1e-6) << v.family;
       // Between the 13 instants the constraints may be violated; for this kick by < 1e-2 of their
       // scale (rad, fraction of the actuator envelope, m, wrench/weight).
-      EXPECT_LT(r->violations.dense[f], 1e-2) << problem::family_name(static_cast<problem::Family>(f));
+      EXPECT_LT(v.dense, 1e-2) << v.family;
     }
+  }
 }
 
 }  // namespace

@@ -118,12 +118,7 @@ solver::SolveResult fake_result(int n, int m, double energy) {
     r.z_U.push_back(std::abs(g(rng)) * 1e-3);
   }
   for (int k = 0; k < m; ++k) r.lambda.push_back(g(rng) * 1e5);
-  r.violations.present[static_cast<int>(problem::Family::kJointLimits)] = true;
-  r.violations.at_instants[static_cast<int>(problem::Family::kJointLimits)] = 1e-8;
-  r.violations.dense[static_cast<int>(problem::Family::kJointLimits)] = 3e-4;
-  r.violations.present[static_cast<int>(problem::Family::kContact)] = true;
-  r.violations.at_instants[static_cast<int>(problem::Family::kContact)] = 2e-7;
-  r.violations.dense[static_cast<int>(problem::Family::kContact)] = 1e-5;
+  r.violations = {{"joint_limits", 1e-8, 3e-4}, {"contact", 2e-7, 1e-5}};
   r.time_total = 12.5, r.time_ipopt = 8.0, r.time_evaluations = 4.5;
   r.evaluations = 99;
   for (int k = 0; k < 3; ++k)

@@ -433,8 +433,8 @@ name = "cr"
   EXPECT_EQ(s.cases[0].hash, s.cases[1].hash);
   EXPECT_EQ(s.cases[0].hash, s.cases[2].hash);
   EXPECT_NE(s.cases[0].hash, s.cases[3].hash);
-  EXPECT_EQ(case_of(s.cases[1]).threads, 2);  // kept in the resolved case
-  EXPECT_EQ(case_of(s.cases[2]).threads, 7);
+  EXPECT_EQ(case_of(s.cases[1]).solver.threads, 2);  // kept in the resolved case
+  EXPECT_EQ(case_of(s.cases[2]).solver.threads, 7);
   std::set<std::string> distinct;
   for (const auto& c : s.cases) distinct.insert(c.hash);
   EXPECT_EQ(distinct.size(), 2u);

@@ -31,7 +31,7 @@ int run_solve(const SolveCommandOptions& o) {
   check_threads_option(o.threads);
   // One solve alone may use every core (per-instant dynamics and Hessian columns in parallel; the
   // result does not depend on the thread count).
-  c.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  c.solver.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   const Model model = solver::load_case_model(c);
   const std::string stem = std::filesystem::path(o.case_file).stem().string();
   const std::string dir = o.out_dir.empty() ? "results/" + stem : o.out_dir;

@@ -112,10 +112,8 @@ void print_result_summary(std::ostream& os, const problem::Case& c, const solver
                 r.time_ipopt, r.time_evaluations, r.evaluations);
   os << line;
   os << "violation   family         at instants   dense grid\n";
-  for (int f = 0; f < static_cast<int>(problem::Family::kCount); ++f) {
-    if (!r.violations.present[f]) continue;
-    std::snprintf(line, sizeof line, "            %-14s %11.2e   %10.2e\n", problem::family_name(static_cast<problem::Family>(f)),
-                  r.violations.at_instants[f], r.violations.dense[f]);
+  for (const problem::FamilyViolation& v : r.violations) {
+    std::snprintf(line, sizeof line, "            %-14s %11.2e   %10.2e\n", v.family.c_str(), v.at_instants, v.dense);
     os << line;
   }
 }

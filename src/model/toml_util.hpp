@@ -22,11 +22,18 @@ inline std::string where(const std::string& file, const toml::node* node, const 
   return s;
 }
 
+/// The InputError "FILE:LINE: key 'KEY': PROBLEM" about a node (its line when it has one).
+inline InputError key_error(const std::string& file, const toml::node* node, const std::string& key,
+                            const std::string& problem) {
+  const int line = node && node->source().begin.line > 0 ? static_cast<int>(node->source().begin.line) : 0;
+  return InputError(file, line, key, problem);
+}
+
 /// A toml++ syntax error in `path` as InputError "PATH:LINE:COL: TOML syntax error: message".
 inline InputError syntax_error(const std::string& path, const toml::parse_error& e) {
   const auto& b = e.source().begin;
-  return InputError(path + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                    ": TOML syntax error: " + std::string(e.description()));
+  return InputError(path, static_cast<int>(b.line), "", "TOML syntax error: " + std::string(e.description()),
+                    static_cast<int>(b.column));
 }
 
 /// Largest input file read (cases, studies, sidecars are a few kB): /dev/zero must not exhaust memory.
@@ -67,7 +74,7 @@ inline void check_keys(const std::string& file, const toml::table& table, const 
     if (!allowed.count(key)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(where(file, &v, prefix + key) + ": unknown key (expected one of: " + list + ")");
+      throw key_error(file, &v, prefix + key, "unknown key (expected one of: " + list + ")");
     }
   }
 }
@@ -77,12 +84,12 @@ inline void check_keys(const std::string& file, const toml::table& table, const 
 inline double get_number(const std::string& file, const toml::table& t, const std::string& prefix,
                          const std::string& key) {
   const toml::node* n = t.get(key);
-  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing");
+  if (!n) throw key_error(file, &t, prefix + key, "missing");
   double v;
   if (auto d = n->as_floating_point()) v = d->get();
   else if (auto i = n->as_integer()) v = static_cast<double>(i->get());
-  else throw InputError(where(file, n, prefix + key) + ": expected a number");
-  if (!std::isfinite(v)) throw InputError(where(file, n, prefix + key) + ": not a finite number");
+  else throw key_error(file, n, prefix + key, "expected a number");
+  if (!std::isfinite(v)) throw key_error(file, n, prefix + key, "not a finite number");
   return v;
 }
 
@@ -104,7 +111,7 @@ inline std::string number_text(double x) {
 inline int get_int_in(const std::string& file, const toml::table& t, const std::string& prefix,
                       const std::string& key, int lo, int hi) {
   const toml::node* n = t.get(key);
-  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing");
+  if (!n) throw key_error(file, &t, prefix + key, "missing");
   const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
   std::string got;
   if (auto i = n->as_integer()) {
@@ -115,9 +122,9 @@ inline int get_int_in(const std::string& file, const toml::table& t, const std::
     if (x == std::floor(x) && x >= lo && x <= hi) return static_cast<int>(x);  // NaN fails every comparison
     got = number_text(x);
   } else {
-    throw InputError(where(file, n, prefix + key) + ": expected an integer in " + range);
+    throw key_error(file, n, prefix + key, "expected an integer in " + range);
   }
-  throw InputError(where(file, n, prefix + key) + ": must be an integer in " + range + ", got " + got);
+  throw key_error(file, n, prefix + key, "must be an integer in " + range + ", got " + got);
 }
 
 inline int get_int_in_or(const std::string& file, const toml::table& t, const std::string& prefix,
@@ -128,9 +135,9 @@ inline int get_int_in_or(const std::string& file, const toml::table& t, const st
 inline std::string get_string(const std::string& file, const toml::table& t, const std::string& prefix,
                               const std::string& key) {
   const toml::node* n = t.get(key);
-  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing");
+  if (!n) throw key_error(file, &t, prefix + key, "missing");
   if (auto s = n->as_string()) return s->get();
-  throw InputError(where(file, n, prefix + key) + ": expected a string");
+  throw key_error(file, n, prefix + key, "expected a string");
 }
 
 inline std::string get_string_or(const std::string& file, const toml::table& t, const std::string& prefix,
@@ -143,31 +150,31 @@ inline bool get_bool_or(const std::string& file, const toml::table& t, const std
   const toml::node* n = t.get(key);
   if (!n) return fallback;
   if (auto b = n->as_boolean()) return b->get();
-  throw InputError(where(file, n, prefix + key) + ": expected true or false");
+  throw key_error(file, n, prefix + key, "expected true or false");
 }
 
 inline const toml::table& get_table(const std::string& file, const toml::table& t, const std::string& prefix,
                                     const std::string& key) {
   const toml::node* n = t.get(key);
-  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing table");
+  if (!n) throw key_error(file, &t, prefix + key, "missing table");
   if (auto tt = n->as_table()) return *tt;
-  throw InputError(where(file, n, prefix + key) + ": expected a table");
+  throw key_error(file, n, prefix + key, "expected a table");
 }
 
 /// A list of finite numbers.
 inline std::vector<double> get_number_list(const std::string& file, const toml::table& t,
                                            const std::string& prefix, const std::string& key) {
   const toml::node* n = t.get(key);
-  if (!n) throw InputError(where(file, &t, prefix + key) + ": missing");
+  if (!n) throw key_error(file, &t, prefix + key, "missing");
   const toml::array* a = n->as_array();
-  if (!a) throw InputError(where(file, n, prefix + key) + ": expected a list of numbers");
+  if (!a) throw key_error(file, n, prefix + key, "expected a list of numbers");
   std::vector<double> out;
   for (const auto& e : *a) {
     double v;
     if (auto d = e.as_floating_point()) v = d->get();
     else if (auto i = e.as_integer()) v = static_cast<double>(i->get());
-    else throw InputError(where(file, &e, prefix + key) + ": expected a list of numbers");
-    if (!std::isfinite(v)) throw InputError(where(file, &e, prefix + key) + ": not a finite number");
+    else throw key_error(file, &e, prefix + key, "expected a list of numbers");
+    if (!std::isfinite(v)) throw key_error(file, &e, prefix + key, "not a finite number");
     out.push_back(v);
   }
   return out;

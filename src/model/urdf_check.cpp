@@ -50,9 +50,7 @@ class Checker {
   explicit Checker(const std::string& file) : file_(file) {}
 
   [[noreturn]] void fail(const XMLElement* e, const std::string& what, const std::string& msg) const {
-    std::string where = file_;
-    if (e && e->GetLineNum() > 0) where += ":" + std::to_string(e->GetLineNum());
-    throw InputError(where + ": " + (what.empty() ? "" : what + ": ") + msg);
+    throw InputError(file_, e && e->GetLineNum() > 0 ? e->GetLineNum() : 0, "", (what.empty() ? "" : what + ": ") + msg);
   }
 
   /// The only <name> child of `e` (nullptr if none); a second one is an error, since urdfdom
@@ -227,10 +225,10 @@ Summary check_urdf_text(const std::string& file, const std::string& text) {
   tinyxml2::XMLDocument doc;
   // TinyXML2 parses without recursion past its element depth limit (an error, not a crash).
   if (doc.Parse(text.data(), text.size()) != tinyxml2::XML_SUCCESS)
-    throw InputError(file + ":" + std::to_string(doc.ErrorLineNum()) + ": not well-formed XML (" +
+    throw InputError(file, doc.ErrorLineNum(), "", std::string("not well-formed XML (") +
                      doc.ErrorName() + ")");
   const XMLElement* robot = doc.RootElement();
-  if (!robot) throw InputError(file + ": no <robot> element");
+  if (!robot) throw InputError(file, 0, "", "no <robot> element");
   if (std::string_view(robot->Name()) != "robot")
     ck.fail(robot, "", std::string("top-level element is <") + robot->Name() + ">, expected <robot>");
   if (const XMLElement* second = robot->NextSiblingElement())

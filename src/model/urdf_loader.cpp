@@ -49,7 +49,7 @@ Pose to_pose(const urdf::Pose& u) {
 /// The whole URDF file; a missing, unreadable or empty file or a directory is an InputError.
 std::string read_urdf_text(const std::string& file) {
   const std::string text = read_input_file(file, "URDF file", kMaxUrdfBytes);
-  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(file + ": URDF file is empty");
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(file, 0, "", "URDF file is empty");
   return text;
 }
 
@@ -66,10 +66,10 @@ Inertia link_inertia(const std::string& file, const urdf::Link& link) {
   const double vals[] = {in.mass, in.ixx, in.ixy, in.ixz, in.iyy, in.iyz, in.izz};
   for (double v : vals)
     if (!std::isfinite(v))
-      throw InputError(file + ": link '" + link.name + "': <inertial> has a non-finite value");
+      throw InputError(file, 0, "", "link '" + link.name + "': <inertial> has a non-finite value");
   if (!finite_pose(in.origin))
-    throw InputError(file + ": link '" + link.name + "': <inertial><origin> has a non-finite value");
-  if (in.mass < 0.0) throw InputError(file + ": link '" + link.name + "' inertial/mass: negative mass");
+    throw InputError(file, 0, "", "link '" + link.name + "': <inertial><origin> has a non-finite value");
+  if (in.mass < 0.0) throw InputError(file, 0, "", "link '" + link.name + "' inertial/mass: negative mass");
   // URDF gives the six independent entries, so I (about the CoM) is symmetric by construction.
   Matrix3 I;
   I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
@@ -143,10 +143,10 @@ void read_actuators(Model& model, const std::string& path) {
     const std::string prefix = "joints." + jname + ".";
     auto it = model.joint_by_name.find(jname);
     if (it == model.joint_by_name.end())
-      throw InputError(toml_util::where(path, &node, "joints." + jname) + ": no movable joint of that name in " +
+      throw toml_util::key_error(path, &node, "joints." + jname, "no movable joint of that name in " +
                        model.urdf_path);
     const toml::table* t = node.as_table();
-    if (!t) throw InputError(toml_util::where(path, &node, "joints." + jname) + ": expected a table");
+    if (!t) throw toml_util::key_error(path, &node, "joints." + jname, "expected a table");
     toml_util::check_keys(path, *t, prefix,
                           {"gear_ratio", "torque_constant", "winding_resistance", "stall_torque", "no_load_speed"});
     Actuator a;
@@ -159,8 +159,8 @@ void read_actuators(Model& model, const std::string& path) {
     auto in_range = [&](const char* key, double v, bool allow_zero, double hi, const char* unit) {
       if (v < 0.0 || (!allow_zero && v == 0.0) || v > hi) {
         std::ostringstream s;
-        s << ": must be in " << (allow_zero ? "[0, " : "(0, ") << hi << "]" << unit << ", got " << v;
-        throw InputError(toml_util::where(path, t->get(key), prefix + key) + s.str());
+        s << "must be in " << (allow_zero ? "[0, " : "(0, ") << hi << "]" << unit << ", got " << v;
+        throw toml_util::key_error(path, t->get(key), prefix + key, s.str());
       }
     };
     in_range("gear_ratio", a.gear_ratio, false, kMaxGearRatio, "");
@@ -173,7 +173,7 @@ void read_actuators(Model& model, const std::string& path) {
   }
   for (int k = 0; k < model.nq; ++k)
     if (!seen[k])
-      throw InputError(path + ": joint '" + model.joint_names[k] + "' of " + model.urdf_path +
+      throw InputError(path, 0, "", "joint '" + model.joint_names[k] + "' of " + model.urdf_path +
                        " has no [joints." + model.joint_names[k] + "] table");
   model.has_actuators = true;
   model.actuators_path = path;
@@ -195,18 +195,18 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
     urdf_model = urdf::parseURDF(text);
   } catch (const std::exception& e) {
     console_bridge::restorePreviousOutputHandler();
-    throw InputError(file + ": invalid URDF: " + e.what());
+    throw InputError(file, 0, "", std::string("invalid URDF: ") + e.what());
   }
   console_bridge::restorePreviousOutputHandler();
   if (!urdf_model)
-    throw InputError(file + ": invalid URDF" + (handler.errors.empty() ? "" : ": " + handler.errors));
+    throw InputError(file, 0, "", "invalid URDF" + (handler.errors.empty() ? "" : ": " + handler.errors));
 
   const urdf::LinkConstSharedPtr urdf_root = urdf_model->getRoot();
-  if (!urdf_root) throw InputError(file + ": URDF has no root link");
+  if (!urdf_root) throw InputError(file, 0, "", "URDF has no root link");
   // urdfdom parses with TinyXML 1, the check with TinyXML2: both must have seen the same elements.
   if (urdf_model->links_.size() != static_cast<size_t>(summary.links) ||
       urdf_model->joints_.size() != static_cast<size_t>(summary.joints))
-    throw InputError(file + ": urdfdom read " + std::to_string(urdf_model->links_.size()) + " links and " +
+    throw InputError(file, 0, "", "urdfdom read " + std::to_string(urdf_model->links_.size()) + " links and " +
                      std::to_string(urdf_model->joints_.size()) + " joints where the XML has " +
                      std::to_string(summary.links) + " and " + std::to_string(summary.joints));
 
@@ -223,18 +223,18 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
         for (const auto& child : link->child_links) {
           const urdf::JointConstSharedPtr& j = child->parent_joint;
           if (!finite_pose(j->parent_to_joint_origin_transform))
-            throw InputError(file + ": joint '" + j->name + "': <origin> has a non-finite value");
+            throw InputError(file, 0, "", "joint '" + j->name + "': <origin> has a non-finite value");
           switch (j->type) {
             case urdf::Joint::FIXED:
               walk(child, rep, X * to_pose(j->parent_to_joint_origin_transform));
               break;
             case urdf::Joint::REVOLUTE:
             case urdf::Joint::CONTINUOUS:
-              if (j->mimic) throw InputError(file + ": joint '" + j->name + "': <mimic> joints are not supported");
+              if (j->mimic) throw InputError(file, 0, "", "joint '" + j->name + "': <mimic> joints are not supported");
               walk(child, child->name, Pose::identity());
               break;
             default:
-              throw InputError(file + ": joint '" + j->name +
+              throw InputError(file, 0, "", "joint '" + j->name +
                                "': only revolute, continuous and fixed joints are supported");
           }
         }
@@ -246,7 +246,7 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
   model.urdf_path = file;
   model.root_link = root_link.value_or(urdf_root->name);
   if (!rep_of.count(model.root_link))
-    throw InputError(file + ": root link '" + model.root_link + "' is not a link of robot '" + model.name + "'");
+    throw UnknownRootLink(file, 0, "", "root link '" + model.root_link + "' is not a link of robot '" + model.name + "'");
 
   std::map<std::string, Inertia> group_inertia;  // in the rep frame
   for (const auto& [rep, links] : group_links) {
@@ -274,7 +274,7 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
     const Pose X_origin = to_pose(j->parent_to_joint_origin_transform);
     Vector3 a(j->axis.x, j->axis.y, j->axis.z);
     if (!a.allFinite() || a.norm() < 1e-12)
-      throw InputError(file + ": joint '" + j->name + "': <axis> must be a finite non-zero vector");
+      throw InputError(file, 0, "", "joint '" + j->name + "': <axis> must be a finite non-zero vector");
     a.normalize();
     if (!reversed) {
       // X_parent_k = X_pbody_prep · X_prep_parentlink · X_origin · Rot(a, q); body frame = child link.
@@ -295,15 +295,15 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
 
     double lo = -kInf, hi = kInf, vel = kInf, eff = kInf;
     if (j->type == urdf::Joint::REVOLUTE) {
-      if (!j->limits) throw InputError(file + ": joint '" + j->name + "': revolute joint without <limit>");
+      if (!j->limits) throw InputError(file, 0, "", "joint '" + j->name + "': revolute joint without <limit>");
       lo = j->limits->lower;
       hi = j->limits->upper;
       if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi)
-        throw InputError(file + ": joint '" + j->name + "': <limit lower upper> must be finite with lower ≤ upper");
+        throw InputError(file, 0, "", "joint '" + j->name + "': <limit lower upper> must be finite with lower ≤ upper");
     }
     if (j->limits) {
       if (!std::isfinite(j->limits->velocity) || !std::isfinite(j->limits->effort))
-        throw InputError(file + ": joint '" + j->name + "': <limit> has a non-finite value");
+        throw InputError(file, 0, "", "joint '" + j->name + "': <limit> has a non-finite value");
       if (j->limits->velocity > 0.0) vel = j->limits->velocity;
       if (j->limits->effort > 0.0) eff = j->limits->effort;
     }
@@ -312,7 +312,7 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
       ud = j->dynamics->friction;
       uv = j->dynamics->damping;
       if (!std::isfinite(ud) || !std::isfinite(uv) || ud < 0.0 || uv < 0.0)
-        throw InputError(file + ": joint '" + j->name + "': <dynamics friction damping> must be finite and ≥ 0");
+        throw InputError(file, 0, "", "joint '" + j->name + "': <dynamics friction damping> must be finite and ≥ 0");
     }
     return std::array<double, 6>{lo, hi, vel, eff, ud, uv};
   };

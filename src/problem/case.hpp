@@ -1,7 +1,9 @@
 #pragma once
 // One case = one fully specified motion-optimization problem, read from TOML (src/problem/README.md).
-// Every key is validated; errors name the file, the line and the dotted key.
+// Every key is declared once in the case schema (problem/case_reader.hpp): the parse, its
+// validation, the canonical table the hash reads and the key reference all come from it.
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -9,10 +11,9 @@
 #include <toml++/toml.h>
 
 #include "model/spatial.hpp"
+#include "problem/case_reader.hpp"
 
 namespace motopt::problem {
-
-enum class Criterion { kEnergy, kTorqueSquared };
 
 // Limits on the sizes a case may ask for, so that a typo cannot exhaust memory or time; checked
 // when the case is parsed (documented in studies/kick.toml and README.md).
@@ -37,26 +38,26 @@ inline constexpr double kMaxFrictionScale = 1e3;   // ud_scale, uv_scale
 inline constexpr double kMaxViscous = 1e4;         // N·m·s/rad: friction.uv
 inline constexpr double kMaxCr = 1e6;              // s/rad: friction.cr (atan(cr·q̇) a step at 1 µrad/s)
 
-struct PositionSpec {      // eq. (16): p_W_link(q(at·tf)) = position, on the chosen axes
-  std::string link;
-  double at = 0.0;         // s = t/tf ∈ [0, 1]
-  Vector3 position = Vector3::Zero();
-  std::string axes = "xyz";  // which world coordinates are imposed
-};
-struct ComEqualSpec {      // the centre of mass at s = at[0] equals the one at s = at[1], on the chosen axes
-  double at_a = 0.0, at_b = 1.0;
-  std::string axes = "z";
-};
-struct HalfSpaceSpec {     // eq. (17): normal · p_W_link(q(t_k)) ≤ normal · point, every instant
-  std::string link;
-  Vector3 normal = Vector3::UnitZ();
-  Vector3 point = Vector3::Zero();
-};
-struct OrientationSpec {   // eq. (18): R_W_link(q(at·tf)) = R_target
-  std::string link;
-  double at = 0.0;
-  Matrix3 R_target = Matrix3::Identity();
-  Vector3 rpy_deg = Vector3::Zero();   // as written (URDF roll-pitch-yaw, degrees)
+class ConstraintSpec;
+class CriterionSpec;
+
+/// How a case is solved (Crocoddyl's split of a problem's formulation from its resolution): none of
+/// these change the problem's optimum, only how Ipopt gets there.
+struct SolverOptions {
+  // "lbfgs": limited-memory BFGS only (the paper's); "exact": the Lagrangian Hessian
+  // (MotionProblem::lagrangian_hessian), from a cold start with μ0 = 1e-2; "lbfgs-then-exact":
+  // L-BFGS for at most lbfgs_iterations, then the exact Hessian warm-started from there.
+  std::string hessian = "exact";
+  int lbfgs_iterations = 100;
+  int lbfgs_history = 70;
+  int max_iter = 1000;
+  double tol = 1e-6;
+  double constr_viol_tol = 1e-6;
+  double acceptable_tol = 1e-4;
+  double max_cpu_time = 600.0;
+  int threads = 1;                   // OpenMP threads for the per-instant dynamics (changes no result: not hashed)
+  double dense_check_rate = 1000.0;  // Hz
+  std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
 };
 
 struct Case {
@@ -65,13 +66,7 @@ struct Case {
   // [robot]
   std::string urdf, actuators;   // resolved paths
   std::string support_link;
-
-  // [contact] support sole, in the support link frame (eq. 15)
-  bool contact = true;
-  double mu = 0.7;
-  double z_surf = 0.0;           // height of the support frame above the sole, m
-  double sole_x_min = -0.1, sole_x_max = 0.1, sole_y_min = -0.05, sole_y_max = 0.05;
-  double fz_min = 0.0;           // no take-off: f_z ≥ fz_min (N)
+  double z_surf = 0.0;           // contact.z_surf: height of the support frame above the sole, m
 
   // [friction] eq. (12)
   double ud_scale = 1.0;
@@ -89,40 +84,28 @@ struct Case {
   int constraint_instants = 13;   // N + 1
   int integration_points = 61;    // M + 1
 
-  // [constraints]
-  bool joint_limits = true;
-  std::map<std::string, double> lower_deg, upper_deg;  // tightened limits, degrees
-  bool actuator_limits = true;
-  bool velocity_limits = true;
-  std::vector<PositionSpec> positions;
-  std::vector<PositionSpec> com_positions;   // eq. (16) applied to the centre of mass (link empty)
-  std::vector<ComEqualSpec> com_equalities;  // CoM at two instants equal (e.g. same height at both ends)
-  std::vector<HalfSpaceSpec> half_spaces;
-  std::vector<OrientationSpec> orientations;
-  std::map<std::string, double> fixed_deg;     // eq. (19)
+  /// The constraint families the case uses, each with its keys, in registry order (= row order).
+  struct UsedFamily {
+    int registry_index;  // into constraint_registry()
+    std::shared_ptr<const ConstraintSpec> spec;
+  };
+  std::vector<UsedFamily> constraints;
+  /// criterion.type and its keys.
+  std::string criterion_type = "energy";
+  std::shared_ptr<const CriterionSpec> criterion;
 
-  // [criterion]
-  Criterion criterion = Criterion::kEnergy;
-
-  // [solver]
-  // "lbfgs": limited-memory BFGS only (the paper's); "exact": the Lagrangian Hessian
-  // (MotionProblem::lagrangian_hessian: differences of the exact gradients along q, the rest in
-  // closed form), from a cold start with μ0 = 1e-2; "lbfgs-then-exact": L-BFGS for at most
-  // lbfgs_iterations, then the exact Hessian warm-started from there to converge.
-  std::string hessian = "exact";
-  int lbfgs_iterations = 100;
-  int lbfgs_history = 70;
-  int max_iter = 1000;
-  double tol = 1e-6;
-  double constr_viol_tol = 1e-6;
-  double acceptable_tol = 1e-4;
-  double max_cpu_time = 600.0;
-  int threads = 1;                 // OpenMP threads for the per-instant dynamics (changes no result: not hashed)
-  double dense_check_rate = 1000.0;  // Hz
-  std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
+  SolverOptions solver;
 
   /// The case as a canonical TOML table with every default filled in (paths as given).
   toml::table resolved;
+
+  /// The spec of family T, or null when the case does not use it.
+  template <class T>
+  const T* constraint() const {
+    for (const auto& f : constraints)
+      if (auto p = dynamic_cast<const T*>(f.spec.get())) return p;
+    return nullptr;
+  }
 };
 
 /// Parses a case from a TOML table. `file` names it in errors; relative robot paths resolve

@@ -10,6 +10,7 @@
 #include "dynamics/rnea.hpp"
 #include "model/clock.hpp"
 #include "model/errors.hpp"
+#include "problem/criteria/energy.hpp"
 
 namespace motopt::problem {
 namespace {
@@ -22,10 +23,7 @@ void for_each_hessian_entry(int n, F&& f) {
     for (int c = 0; c <= r; ++c) f(e++, r, c);
 }
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Ipopt treats |bound| ≥ 1e19 as no bound.
-constexpr double kIpoptInf = 1e19;
 // Two instants closer than this (in s = t/tf) are the same instant.
 constexpr double kSameInstant = 1e-12;
 
@@ -43,29 +41,10 @@ class Stopwatch {
 
 }  // namespace
 
-const char* family_name(Family f) {
-  switch (f) {
-    case Family::kJointLimits: return "joint_limits";
-    case Family::kActuator: return "actuator";
-    case Family::kVelocity: return "velocity";
-    case Family::kContact: return "contact";
-    case Family::kPosition: return "position";
-    case Family::kHalfSpace: return "half_space";
-    case Family::kOrientation: return "orientation";
-    default: return "?";
-  }
-}
-
-InstantState::InstantState(const Model& model)
-    : q(Eigen::VectorXd::Zero(model.nq)), qd(Eigen::VectorXd::Zero(model.nq)), qdd(Eigen::VectorXd::Zero(model.nq)),
-      data(model) {}
-
 MotionProblem::Scratch::Scratch(int nq)
     : cq(Eigen::VectorXd::Zero(nq)), cqd(Eigen::VectorXd::Zero(nq)), cqdd(Eigen::VectorXd::Zero(nq)),
       cq2(Eigen::VectorXd::Zero(nq)), cqd2(Eigen::VectorXd::Zero(nq)), cqdd2(Eigen::VectorXd::Zero(nq)),
-      J_link(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, nq)),
-      J_com(Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, nq)),
-      dphi_du(Eigen::VectorXd::Zero(nq)),
+      rows(nq),
       g(Eigen::VectorXd::Zero(3 * nq)),
       g0(Eigen::VectorXd::Zero(3 * nq)),
       g1(Eigen::VectorXd::Zero(3 * nq)),
@@ -78,90 +57,71 @@ MotionProblem::Scratch::Scratch(int nq)
   }
 }
 
+namespace {
+std::vector<int> iota(int n) {
+  std::vector<int> v(n);
+  for (int k = 0; k < n; ++k) v[k] = k;
+  return v;
+}
+}  // namespace
+
 MotionProblem::MotionProblem(const Case& c, const Model& model)
     : c_(c), model_(model), spline_(c.npj),
-      friction_(dynamics::JointFriction::from_model(model, c.cr, c.ud_scale, c.uv_scale)) {
+      friction_(dynamics::JointFriction::from_model(model, c.cr, c.ud_scale, c.uv_scale)),
+      weight_(model.total_mass() * dynamics::kGravity), all_joints_(iota(model.nq)),
+      ctx_{c_, model_, friction_, weight_, all_joints_} {
   if (model.root_link != c.support_link)
-    throw InputError(c.file + ": the model must be rooted at the support link '" + c.support_link + "'");
+    throw InputError(c.file, 0, "", "the model must be rooted at the support link '" + c.support_link + "'");
   const int nq = model.nq;
   if (c.uv) friction_.uv.setConstant(nq, *c.uv * c.uv_scale);
+  if (!c.criterion) throw std::logic_error("MotionProblem: a case without a criterion");
 
-  auto joint = [&](const std::string& name, const std::string& key) {
-    try {
-      return model.joint_index(name);
-    } catch (const InputError& e) {
-      throw InputError(c.file + ": key '" + key + "': " + e.what());
-    }
-  };
-  auto link = [&](const std::string& name, const std::string& key) {
-    try {
-      return model.link_index(name);
-    } catch (const InputError& e) {
-      throw InputError(c.file + ": key '" + key + "': " + e.what());
-    }
-  };
-
-  q_lo_ = model.q_min;
-  q_hi_ = model.q_max;
-  for (const auto& [name, deg] : c.lower_deg) {
-    const int k = joint(name, "constraints.joint_limits.lower_deg." + name);
-    q_lo_[k] = std::max(q_lo_[k], deg * kDeg);
+  ranges_.lo = Eigen::VectorXd::Constant(nq, -kInf);
+  ranges_.hi = Eigen::VectorXd::Constant(nq, kInf);
+  ranges_.fixed = Eigen::VectorXd::Constant(nq, std::numeric_limits<double>::quiet_NaN());
+  for (const Case::UsedFamily& f : c.constraints) {
+    families_.push_back(f.spec->bind(ctx_));
+    family_entry_.push_back(f.registry_index);
+    families_.back()->restrict_joints(ranges_);
   }
-  for (const auto& [name, deg] : c.upper_deg) {
-    const int k = joint(name, "constraints.joint_limits.upper_deg." + name);
-    q_hi_[k] = std::min(q_hi_[k], deg * kDeg);
-  }
-  if (c.joint_limits)
-    for (int k = 0; k < nq; ++k)
-      if (q_lo_[k] > q_hi_[k])
-        throw InputError(c.file + ": key 'constraints.joint_limits': joint '" + model.joint_names[k] +
-                         "' has an empty range after the overrides (lower " + std::to_string(q_lo_[k] / kDeg) +
-                         "° > upper " + std::to_string(q_hi_[k] / kDeg) + "°)");
-  for (const auto& [name, deg] : c.fixed_deg) joint(name, "constraints.fixed_joints.value_deg." + name);
-  for (const auto& [name, deg] : c.initial_deg) joint(name, "motion.initial_deg." + name);
-  for (size_t i = 0; i < c.positions.size(); ++i)
-    position_link_.push_back(link(c.positions[i].link, "constraints.position[" + std::to_string(i) + "].link"));
-  for (size_t i = 0; i < c.half_spaces.size(); ++i)
-    half_space_link_.push_back(link(c.half_spaces[i].link, "constraints.half_space[" + std::to_string(i) + "].link"));
-  for (size_t i = 0; i < c.orientations.size(); ++i)
-    orientation_link_.push_back(link(c.orientations[i].link, "constraints.orientation[" + std::to_string(i) + "].link"));
-
-  joule_coefficient_ = Eigen::VectorXd::Zero(nq);
-  if ((c.criterion == Criterion::kEnergy || c.actuator_limits) && !model.has_actuators)
-    throw InputError(c.file + ": the energy criterion and the actuator limits need actuator data (" +
-                     default_actuators_path(model.urdf_path) + " not found; set robot.actuators)");
-  if (model.has_actuators) {
-    for (int k = 0; k < nq; ++k) {
-      const Actuator& a = model.actuators[k];
-      joule_coefficient_[k] = a.winding_resistance / (a.kem() * a.kem());  // eq. (20)
-    }
-  }
-  weight_ = model.total_mass() * dynamics::kGravity;
+  for (const auto& [name, deg] : c.initial_deg) joint_index(ctx_, name, "motion.initial_deg." + name);
+  energy_ = EnergySpec::bind_if_available(ctx_);
 
   n_ = nq * spline_.num_params() + (c.tf_free ? 1 : 0);
-  all_joints_.resize(nq);
-  for (int k = 0; k < nq; ++k) all_joints_[k] = k;
   P_.resize(spline_.num_params(), nq);
   // Per-thread workspace, sized once here: lagrangian_hessian runs its instants on threads_ threads.
-  threads_ = std::max(1, c.threads);
+  threads_ = std::max(1, c.solver.threads);
   scratch_.assign(threads_, Scratch(nq));
   hess_states_.assign(threads_, InstantState(model_));
   for (InstantState& st : hess_states_) st.data.keep_body_inertias = true;  // for rnea_derivatives_update
   hess_sA_.resize(3 * nq, nq * 4);
   build_instants();
+  criterion_ = c.criterion->bind(ctx_, [this](double s) { return instant_at(s); });
   build_rows();
 }
 
+int MotionProblem::instant_at(double s) const {
+  for (size_t i = 0; i < instants_.size(); ++i)
+    if (std::abs(instants_[i].s - s) <= kSameInstant) return static_cast<int>(i);
+  throw std::logic_error("MotionProblem: no instant at s = " + std::to_string(s));
+}
+
+const char* MotionProblem::row_family(int row) const {
+  return constraint_registry()[family_entry_[rows_[row].family]].name;
+}
+
+bool MotionProblem::at_end(int instant) const {
+  return instants_[instant].s < kSameInstant || instants_[instant].s > 1.0 - kSameInstant;
+}
+
 void MotionProblem::build_instants() {
-  // Constraint instants k/N, integration points m/M, and the instants of point constraints.
+  // Constraint instants k/N, integration points m/M, and the instants of point rows and the criterion.
   const int N = c_.constraint_instants - 1, M = c_.integration_points - 1;
   std::vector<double> s;
   for (int k = 0; k <= N; ++k) s.push_back(static_cast<double>(k) / N);
   for (int m = 0; m <= M; ++m) s.push_back(static_cast<double>(m) / M);
-  for (const auto& p : c_.positions) s.push_back(p.at);
-  for (const auto& p : c_.com_positions) s.push_back(p.at);
-  for (const auto& q : c_.com_equalities) s.push_back(q.at_a), s.push_back(q.at_b);
-  for (const auto& o : c_.orientations) s.push_back(o.at);
+  for (const auto& f : families_) f->point_instants(s);
+  c_.criterion->point_instants(s);
   std::sort(s.begin(), s.end());
   std::vector<double> unique;
   for (double v : s)
@@ -184,94 +144,24 @@ void MotionProblem::build_instants() {
   for (int k = 0; k <= N; ++k) constraint_instant_.push_back(find(static_cast<double>(k) / N));
 }
 
-void MotionProblem::add_path_rows(std::vector<Row>& rows, int instant) const {
-  const int nq = model_.nq;
-  const bool at_end = instants_[instant].s < kSameInstant || instants_[instant].s > 1.0 - kSameInstant;
-  const std::vector<int>& all = all_joints_;
-  auto related = [&](int j) {
-    std::vector<int> r;
-    for (int k = 0; k < nq; ++k)
-      if (model_.related(j, k)) r.push_back(k);
-    return r;
-  };
-  // eq. (13): at the ends q = q_init / q_final, which the variable bounds already hold.
-  if (c_.joint_limits && !at_end)
-    for (int j = 0; j < nq; ++j)
-      if (std::isfinite(q_lo_[j]) || std::isfinite(q_hi_[j]))
-        rows.push_back({Kind::kJointLimit, Family::kJointLimits, instant, j, 0, finite_or(q_lo_[j], -kIpoptInf),
-                        finite_or(q_hi_[j], kIpoptInf), true, false, {j}, 0});
-  if (c_.actuator_limits)
-    for (int j = 0; j < nq; ++j)
-      rows.push_back({Kind::kActuator, Family::kActuator, instant, j, 0, -1.0, 1.0, false, true, related(j), 0});
-  // q̇ = 0 at both ends of a point-to-point motion.
-  if (c_.velocity_limits && !at_end)
-    for (int j = 0; j < nq; ++j)
-      if (std::isfinite(model_.qd_max[j]))
-        rows.push_back({Kind::kVelocity, Family::kVelocity, instant, j, 0, -1.0, 1.0, false, true, {j}, 0});
-  if (c_.contact) {
-    rows.push_back({Kind::kFrictionCone, Family::kContact, instant, 0, 0, -kIpoptInf, 0.0, false, true, all, 0});
-    rows.push_back({Kind::kTakeOff, Family::kContact, instant, 0, 0, c_.fz_min / weight_, kIpoptInf, false, true, all, 0});
-    for (Kind k : {Kind::kCopXMax, Kind::kCopXMin, Kind::kCopYMax, Kind::kCopYMin})
-      rows.push_back({k, Family::kContact, instant, 0, 0, -kIpoptInf, 0.0, false, true, all, 0});
-  }
-  for (size_t h = 0; h < c_.half_spaces.size(); ++h) {
-    const int body = model_.links[half_space_link_[h]].body;
-    const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
-    rows.push_back({Kind::kHalfSpace, Family::kHalfSpace, instant, static_cast<int>(h), 0, -kIpoptInf,
-                    c_.half_spaces[h].normal.dot(c_.half_spaces[h].point), false, false, joints, 0});
-  }
-}
-
 void MotionProblem::build_rows() {
+  // Family after family: its path rows at every constraint instant, then its point rows.
   rows_.clear();
-  for (int inst : constraint_instant_) add_path_rows(rows_, inst);
-  auto instant_of = [&](double at) {
-    for (size_t i = 0; i < instants_.size(); ++i)
-      if (std::abs(instants_[i].s - at) <= kSameInstant) return static_cast<int>(i);
-    return -1;
-  };
-  for (size_t p = 0; p < c_.positions.size(); ++p) {
-    const int body = model_.links[position_link_[p]].body;
-    const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
-    for (int a = 0; a < 3; ++a) {
-      if (c_.positions[p].axes.find("xyz"[a]) == std::string::npos) continue;
-      const double target = c_.positions[p].position[a];
-      rows_.push_back({Kind::kPosition, Family::kPosition, instant_of(c_.positions[p].at), static_cast<int>(p), a,
-                       target, target, false, false, joints, 0});
-    }
+  const InstantOf instant_of = [this](double s) { return instant_at(s); };
+  for (size_t f = 0; f < families_.size(); ++f) {
+    const size_t first = rows_.size();
+    for (int inst : constraint_instant_) families_[f]->path_rows(inst, at_end(inst), rows_);
+    families_[f]->point_rows(instant_of, rows_);
+    for (size_t r = first; r < rows_.size(); ++r) rows_[r].family = static_cast<int>(f);
   }
-  const std::vector<int>& all = all_joints_;
-  for (size_t p = 0; p < c_.com_positions.size(); ++p)
-    for (int a = 0; a < 3; ++a) {
-      if (c_.com_positions[p].axes.find("xyz"[a]) == std::string::npos) continue;
-      const double target = c_.com_positions[p].position[a];
-      rows_.push_back({Kind::kCom, Family::kPosition, instant_of(c_.com_positions[p].at), static_cast<int>(p), a,
-                       target, target, false, false, all, 0});
-    }
-  for (size_t q = 0; q < c_.com_equalities.size(); ++q) {
-    const ComEqualSpec& spec = c_.com_equalities[q];
-    const int a = instant_of(spec.at_a), b = instant_of(spec.at_b);
-    std::vector<int> live2;
-    for (const int i : {a, b})
-      for (int l = 0; l < instants_[i].w.count; ++l) live2.push_back(instants_[i].w.index[l]);
-    std::sort(live2.begin(), live2.end());
-    live2.erase(std::unique(live2.begin(), live2.end()), live2.end());
-    for (int axis = 0; axis < 3; ++axis) {
-      if (spec.axes.find("xyz"[axis]) == std::string::npos) continue;
-      Row r{Kind::kComEqual, Family::kPosition, a, static_cast<int>(q), axis, 0.0, 0.0, false, false, all, 0};
-      r.instant2 = b;
-      r.live2 = live2;
-      rows_.push_back(std::move(r));
-    }
+  for (Row& r : rows_) {
+    if (r.instant2 < 0) continue;
+    r.live2.clear();
+    for (const int i : {r.instant, r.instant2})
+      for (int l = 0; l < instants_[i].w.count; ++l) r.live2.push_back(instants_[i].w.index[l]);
+    std::sort(r.live2.begin(), r.live2.end());
+    r.live2.erase(std::unique(r.live2.begin(), r.live2.end()), r.live2.end());
   }
-  for (size_t o = 0; o < c_.orientations.size(); ++o) {
-    const int body = model_.links[orientation_link_[o]].body;
-    const std::vector<int> joints = body < 0 ? std::vector<int>{} : model_.support[body];
-    for (int a = 0; a < 3; ++a)
-      rows_.push_back({Kind::kOrientation, Family::kOrientation, instant_of(c_.orientations[o].at),
-                       static_cast<int>(o), a, 0.0, 0.0, false, false, joints, 0});
-  }
-  std::stable_sort(rows_.begin(), rows_.end(), [](const Row& a, const Row& b) { return a.family < b.family; });
   rows_at_instant_.assign(instants_.size(), {});
   for (size_t r = 0; r < rows_.size(); ++r) {
     rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
@@ -288,16 +178,15 @@ void MotionProblem::build_rows() {
 void MotionProblem::variable_bounds(double* x_l, double* x_u) const {
   const int np = spline_.num_params();
   for (int j = 0; j < model_.nq; ++j) {
-    const std::string& name = model_.joint_names[j];
-    const double lo = c_.joint_limits ? finite_or(q_lo_[j], -kIpoptInf) : -kIpoptInf;
-    const double hi = c_.joint_limits ? finite_or(q_hi_[j], kIpoptInf) : kIpoptInf;
+    const double lo = finite_or(ranges_.lo[j], -kIpoptInf);
+    const double hi = finite_or(ranges_.hi[j], kIpoptInf);
     // Interior coefficients are not joint values; a generous box keeps them sane.
     const double span = (std::isfinite(lo) && std::isfinite(hi) && lo > -kIpoptInf && hi < kIpoptInf) ? hi - lo : 0.0;
     for (int l = 0; l < np; ++l) {
       double& L = x_l[j * np + l];
       double& U = x_u[j * np + l];
-      if (auto it = c_.fixed_deg.find(name); it != c_.fixed_deg.end()) {
-        L = U = it->second * kDeg;  // eq. (19): all coefficients equal ⇒ q_j(t) ≡ q_j0
+      if (std::isfinite(ranges_.fixed[j])) {
+        L = U = ranges_.fixed[j];  // eq. (19): all coefficients equal ⇒ q_j(t) ≡ q_j0
       } else if (l == 0 || l == np - 1 || span == 0.0) {
         L = lo, U = hi;
       } else {
@@ -317,8 +206,8 @@ void MotionProblem::initial_point(double* x) const {
   for (int j = 0; j < model_.nq; ++j) {
     double v = 0.0;
     if (auto it = c_.initial_deg.find(model_.joint_names[j]); it != c_.initial_deg.end()) v = it->second * kDeg;
-    if (auto it = c_.fixed_deg.find(model_.joint_names[j]); it != c_.fixed_deg.end()) v = it->second * kDeg;
-    else if (c_.joint_limits) v = std::clamp(v, q_lo_[j], q_hi_[j]);
+    if (std::isfinite(ranges_.fixed[j])) v = ranges_.fixed[j];
+    else v = std::clamp(v, ranges_.lo[j], ranges_.hi[j]);
     for (int l = 0; l < np; ++l) x[j * np + l] = v;
   }
   if (c_.tf_free) x[n_ - 1] = c_.tf;
@@ -381,7 +270,7 @@ void MotionProblem::ensure(const double* x, bool derivatives) {
   P_ = params(x);  // no allocation: P_ is sized
   const double tf_now = tf(x);
   const int count = static_cast<int>(instants_.size());
-#pragma omp parallel for num_threads(c_.threads) schedule(static) if (c_.threads > 1)
+#pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
   for (int i = 0; i < count; ++i) {
     set_state(instants_[i], P_, tf_now);
     compute(instants_[i], derivatives);
@@ -390,158 +279,39 @@ void MotionProblem::ensure(const double* x, bool derivatives) {
   derivatives_valid_ = derivatives;
 }
 
-double MotionProblem::integrand(const InstantState& st, Criterion criterion) const {
-  const auto& u = st.data.tau;
-  if (criterion == Criterion::kEnergy)  // eq. (20)
-    return (joule_coefficient_.array() * u.array().square()).sum() + u.dot(st.qd);
-  return u.squaredNorm();
-}
-
-double MotionProblem::integral(const double* x, Criterion criterion) {
+double MotionProblem::energy(const double* x) {
+  if (!energy_) return std::numeric_limits<double>::quiet_NaN();
   ensure(x, false);
   Stopwatch sw(eval_seconds_);
-  double sum = 0.0;  // trapezoidal rule over the integration points
-  for (size_t i = 0; i < instants_.size(); ++i)
-    if (quad_weight_[i] != 0.0) sum += quad_weight_[i] * integrand(instants_[i], criterion);
-  return tf(x) * sum;
+  return energy_->value(instants_, quad_weight_, tf(x));
 }
 
-double MotionProblem::energy(const double* x) {
-  if (!model_.has_actuators) return std::numeric_limits<double>::quiet_NaN();
-  return integral(x, Criterion::kEnergy);
+double MotionProblem::objective(const double* x) {
+  ensure(x, false);
+  Stopwatch sw(eval_seconds_);
+  const double tf_now = tf(x);
+  double f = criterion_->value(instants_, quad_weight_, tf_now);
+  if (const double t = criterion_->tf_term(tf_now); t != 0.0) f += t;
+  return f;
 }
-
-double MotionProblem::objective(const double* x) { return integral(x, c_.criterion); }
 
 void MotionProblem::objective_gradient(const double* x, double* grad) {
   ensure(x, true);
   Stopwatch sw(eval_seconds_);
   std::fill(grad, grad + n_, 0.0);
   const double tf_now = tf(x);
-  for (size_t i = 0; i < instants_.size(); ++i)  // C = tf · Σ w_i g_i: the objective share of each instant
-    if (quad_weight_[i] != 0.0)
+  for (size_t i = 0; i < instants_.size(); ++i)  // the criterion's share of each instant
+    if (criterion_->has_share(info(static_cast<int>(i))))
       add_instant_lagrangian_gradient(static_cast<int>(i), instants_[i], tf_now, 1.0, nullptr, scratch_[0], grad);
-}
-
-Vector6 MotionProblem::contact_coefficients(Kind k) const {
-  // Rows linear in the base wrench W = (n, f) at the support frame origin, z_surf above the sole
-  // (eq. 15, CoP derived from the wrench; src/problem/README.md M15), divided by the robot's weight.
-  const double z = c_.z_surf;
-  Vector6 a = Vector6::Zero();
-  switch (k) {
-    case Kind::kTakeOff: a[5] = 1; break;
-    case Kind::kCopXMax: a[1] = -1, a[3] = -z, a[5] = -c_.sole_x_max; break;  // −(n_y + z f_x) − x_max f_z ≤ 0
-    case Kind::kCopXMin: a[1] = 1, a[3] = z, a[5] = c_.sole_x_min; break;     // (n_y + z f_x) + x_min f_z ≤ 0
-    case Kind::kCopYMax: a[0] = 1, a[4] = -z, a[5] = -c_.sole_y_max; break;   // (n_x − z f_y) − y_max f_z ≤ 0
-    case Kind::kCopYMin: a[0] = -1, a[4] = z, a[5] = c_.sole_y_min; break;    // −(n_x − z f_y) + y_min f_z ≤ 0
-    default: break;
-  }
-  return a / weight_;
-}
-
-double MotionProblem::row_value(const Row& r, const InstantState& st) const {
-  const auto& d = st.data;
-  switch (r.kind) {
-    case Kind::kJointLimit: return st.q[r.index];
-    case Kind::kActuator: {
-      const Actuator& a = model_.actuators[r.index];
-      return d.tau[r.index] / a.stall_torque + st.qd[r.index] / a.no_load_speed;  // eq. (14)
-    }
-    case Kind::kVelocity: return st.qd[r.index] / model_.qd_max[r.index];
-    case Kind::kFrictionCone: {
-      const Vector3 f = d.base_wrench.tail<3>() / weight_;
-      return f.x() * f.x() + f.y() * f.y() - c_.mu * c_.mu * f.z() * f.z();
-    }
-    case Kind::kTakeOff:
-    case Kind::kCopXMax:
-    case Kind::kCopXMin:
-    case Kind::kCopYMax:
-    case Kind::kCopYMin: return contact_coefficients(r.kind).dot(d.base_wrench);
-    case Kind::kPosition: return dynamics::link_pose(model_, d, position_link_[r.index]).p[r.component];
-    case Kind::kCom:
-    case Kind::kComEqual: return dynamics::center_of_mass(model_, d)[r.component];
-    case Kind::kHalfSpace:
-      return c_.half_spaces[r.index].normal.dot(dynamics::link_pose(model_, d, half_space_link_[r.index]).p);
-    case Kind::kOrientation: {
-      // e = ½ vee(Aᵀ... ): A = R_targetᵀ R, e = ½ (A − Aᵀ)^∨ = sin θ · axis, zero at the target.
-      const Matrix3 A = c_.orientations[r.index].R_target.transpose() *
-                        dynamics::link_pose(model_, d, orientation_link_[r.index]).R;
-      const int i = (r.component + 2) % 3, j = (r.component + 1) % 3;  // (2,1), (0,2), (1,0)
-      return 0.5 * (A(i, j) - A(j, i));
-    }
-  }
-  return 0.0;
+  if (c_.tf_free)
+    if (const double d = criterion_->tf_term_derivative(tf_now); d != 0.0) grad[n_ - 1] += d;
 }
 
 void MotionProblem::row_gradient(const Row& r, InstantState& st, Scratch& s, double* cq, double* cqd,
                                  double* cqdd) const {
-  const auto& d = st.data;
   const int n = static_cast<int>(r.joints.size());
   std::fill(cq, cq + n, 0.0), std::fill(cqd, cqd + n, 0.0), std::fill(cqdd, cqdd + n, 0.0);
-  switch (r.kind) {
-    case Kind::kJointLimit: cq[0] = 1.0; return;
-    case Kind::kActuator: {
-      const Actuator& a = model_.actuators[r.index];
-      for (int e = 0; e < n; ++e) {
-        const int j = r.joints[e];
-        cq[e] = d.dtau_dq(r.index, j) / a.stall_torque;
-        cqd[e] = d.dtau_dqd(r.index, j) / a.stall_torque + (j == r.index ? 1.0 / a.no_load_speed : 0.0);
-        cqdd[e] = d.dtau_dqdd(r.index, j) / a.stall_torque;
-      }
-      return;
-    }
-    case Kind::kVelocity: cqd[0] = 1.0 / model_.qd_max[r.index]; return;
-    case Kind::kFrictionCone:
-    case Kind::kTakeOff:
-    case Kind::kCopXMax:
-    case Kind::kCopXMin:
-    case Kind::kCopYMax:
-    case Kind::kCopYMin: {
-      Vector6 a;
-      if (r.kind == Kind::kFrictionCone) {
-        const Vector3 f = d.base_wrench.tail<3>() / weight_;
-        a << 0, 0, 0, 2 * f.x(), 2 * f.y(), -2 * c_.mu * c_.mu * f.z();
-        a /= weight_;
-      } else {
-        a = contact_coefficients(r.kind);
-      }
-      for (int e = 0; e < n; ++e) {
-        const int j = r.joints[e];
-        cq[e] = a.dot(d.dwrench_dq.col(j));
-        cqd[e] = a.dot(d.dwrench_dqd.col(j));
-        cqdd[e] = a.dot(d.dwrench_dqdd.col(j));
-      }
-      return;
-    }
-    case Kind::kPosition:
-    case Kind::kHalfSpace: {
-      const int link = r.kind == Kind::kPosition ? position_link_[r.index] : half_space_link_[r.index];
-      Eigen::Matrix<double, 6, Eigen::Dynamic>& J_link = s.J_link;
-      dynamics::link_jacobian(model_, d, link, J_link);
-      for (int e = 0; e < n; ++e) {
-        const Vector3 v = J_link.col(r.joints[e]).tail<3>();
-        cq[e] = r.kind == Kind::kPosition ? v[r.component] : c_.half_spaces[r.index].normal.dot(v);
-      }
-      return;
-    }
-    case Kind::kCom:
-    case Kind::kComEqual: {
-      Eigen::Matrix<double, 3, Eigen::Dynamic>& J_com = s.J_com;
-      dynamics::center_of_mass_jacobian(model_, st.data, J_com);  // uses st.data's scratch
-      for (int e = 0; e < n; ++e) cq[e] = J_com(r.component, r.joints[e]);
-      return;
-    }
-    case Kind::kOrientation: {
-      const Matrix3 R = dynamics::link_pose(model_, d, orientation_link_[r.index]).R;
-      const Matrix3& R0 = c_.orientations[r.index].R_target;
-      const int i = (r.component + 2) % 3, j = (r.component + 1) % 3;
-      for (int e = 0; e < n; ++e) {
-        const Matrix3 dA = R0.transpose() * skew(d.S[r.joints[e]].head<3>()) * R;  // ∂R/∂q = [ω]× R
-        cq[e] = 0.5 * (dA(i, j) - dA(j, i));
-      }
-      return;
-    }
-  }
+  families_[r.family]->gradient(r, st, s.rows, cq, cqd, cqdd);
 }
 
 void MotionProblem::constraints(const double* x, double* g) {
@@ -589,18 +359,7 @@ void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_no
   const int nq = model_.nq;
   Eigen::Map<Eigen::VectorXd> g(out, 3 * nq);
   g.setZero();
-  if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
-    // Objective share: tf · w_i · φ(u, q̇), u = u(q, q̇, q̈).
-    const auto& u = st.data.tau;
-    Eigen::VectorXd& dphi_du = s.dphi_du;
-    if (c_.criterion == Criterion::kEnergy) dphi_du = 2.0 * joule_coefficient_.cwiseProduct(u) + st.qd;
-    else dphi_du = 2.0 * u;
-    const double scale = sigma * tf_now * wq;
-    g.segment(0, nq).noalias() += scale * (st.data.dtau_dq.transpose() * dphi_du);
-    g.segment(nq, nq).noalias() += scale * (st.data.dtau_dqd.transpose() * dphi_du);
-    if (c_.criterion == Criterion::kEnergy) g.segment(nq, nq) += scale * u;
-    g.segment(2 * nq, nq).noalias() += scale * (st.data.dtau_dqdd.transpose() * dphi_du);
-  }
+  if (sigma != 0.0 && criterion_->has_share(info(i))) criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
   if (!lambda) return;  // the objective alone
   for_each_row_at(i, lambda, [&](const Row& row, double l) { add_row_state_gradient(row, st, l, s, out); });
 }
@@ -630,7 +389,7 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, InstantState& st, dou
   if (c_.tf_free) {
     // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf, and the objective's factor tf.
     out[n_ - 1] -= (g.segment(nq, nq).dot(st.qd) + 2.0 * g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
-    if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) out[n_ - 1] += sigma * wq * integrand(st, c_.criterion);
+    if (sigma != 0.0 && criterion_->has_share(info(i))) out[n_ - 1] += criterion_->share_tf_partial(info(i), st, tf_now, sigma);
   }
 }
 
@@ -640,36 +399,12 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
   out.y.setZero(nq), out.d2u.setZero(nq);
   out.z.setZero(), out.d2W.setZero();
   out.u_qd = 0.0;
-  const auto& u = st.data.tau;
-  if (const double wq = quad_weight_[i]; wq != 0.0 && sigma != 0.0) {
-    const double scale = sigma * tf_now * wq;
-    if (c_.criterion == Criterion::kEnergy) {  // eq. (20): Σ c u² + u·q̇
-      out.y = scale * (2.0 * joule_coefficient_.cwiseProduct(u) + st.qd);
-      out.d2u = 2.0 * scale * joule_coefficient_;
-      out.u_qd = scale;
-    } else {
-      out.y = 2.0 * scale * u;
-      out.d2u.setConstant(2.0 * scale);
-    }
-  }
+  if (sigma != 0.0 && criterion_->has_share(info(i)) && criterion_->curvature() == Curvature::kDynamics)
+    criterion_->add_dynamics_weights(info(i), st, tf_now, sigma, out);
   if (!lambda) return;
   for_each_row_at(i, lambda, [&](const Row& row, double l) {
-    switch (row.kind) {
-      case Kind::kActuator: out.y[row.index] += l / model_.actuators[row.index].stall_torque; break;
-      case Kind::kFrictionCone: {  // (f_x² + f_y² − μ² f_z²) with f = W_f / weight
-        const Vector3 f = st.data.base_wrench.tail<3>() / weight_;
-        const Vector3 curvature(1.0, 1.0, -c_.mu * c_.mu);
-        out.z.tail<3>() += l * (2.0 / weight_) * curvature.cwiseProduct(f);
-        out.d2W.tail<3>() += l * (2.0 / (weight_ * weight_)) * curvature;
-        break;
-      }
-      case Kind::kTakeOff:
-      case Kind::kCopXMax:
-      case Kind::kCopXMin:
-      case Kind::kCopYMax:
-      case Kind::kCopYMin: out.z += l * contact_coefficients(row.kind); break;
-      default: break;  // functions of q, or linear in q̇ alone
-    }
+    const ConstraintFamily& f = *families_[row.family];
+    if (f.curvature() == Curvature::kDynamics) f.add_dynamics_weights(row, st, l, out);
   });
 }
 
@@ -682,20 +417,12 @@ void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_no
   dynamics::rnea_vjp(model_, st.data, friction_, st.qd, dw.y, dw.z, out, out + nq, out + 2 * nq);
   if (dw.u_qd != 0.0)
     for (int j = 0; j < nq; ++j) out[nq + j] += dw.u_qd * st.data.tau[j];
+  if (sigma != 0.0 && criterion_->has_share(info(i)) && criterion_->curvature() == Curvature::kState)
+    criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
   if (!lambda) return;
   for_each_row_at(i, lambda, [&](const Row& row, double l) {
-    switch (row.kind) {
-      case Kind::kActuator:  // through u (in y); its explicit q̇/ω0 term is constant
-      case Kind::kFrictionCone:
-      case Kind::kTakeOff:
-      case Kind::kCopXMax:
-      case Kind::kCopXMin:
-      case Kind::kCopYMax:
-      case Kind::kCopYMin:     // through W alone: in z
-      case Kind::kJointLimit:
-      case Kind::kVelocity: return;  // linear in q or q̇: constant gradients
-      default: add_row_state_gradient(row, st, l, s, out);  // functions of q: position, half-space, CoM, orientation
-    }
+    // kDynamics rows are in dw (their explicit q̇ terms are constant); kNone rows have constant gradients.
+    if (families_[row.family]->curvature() == Curvature::kState) add_row_state_gradient(row, st, l, s, out);
   });
 }
 
@@ -816,6 +543,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
       col -= share;
     }
     col /= h;
+    col[n_ - 1] += sigma * criterion_->tf_term_curvature(tf0);
     H.row(n_ - 1) = col.transpose();
     H.col(n_ - 1) = col;
   }
@@ -826,16 +554,18 @@ void MotionProblem::hessian_structure(int* rows, int* cols) const {
   for_each_hessian_entry(n_, [&](int e, int r, int c) { rows[e] = r, cols[e] = c; });
 }
 
-MotionProblem::Violations MotionProblem::violations(const double* x, double rate) {
-  Violations v;
+Violations MotionProblem::violations(const double* x, double rate) {
+  const size_t count = families_.size();
+  std::vector<double> at_instants(count, 0.0), dense(count, 0.0);
+  std::vector<char> present(count, 0);
   auto violation = [](double value, double lo, double hi) { return std::max({0.0, value - hi, lo - value}); };
   std::vector<double> g(rows_.size());
   constraints(x, g.data());
   for (size_t i = 0; i < rows_.size(); ++i) {
-    const int f = static_cast<int>(rows_[i].family);
-    v.present[f] = true;
-    v.at_instants[f] = std::max(v.at_instants[f], violation(g[i], rows_[i].lo, rows_[i].hi));
-    v.dense[f] = std::max(v.dense[f], v.at_instants[f]);  // point families: the instant value
+    const int f = rows_[i].family;
+    present[f] = 1;
+    at_instants[f] = std::max(at_instants[f], violation(g[i], rows_[i].lo, rows_[i].hi));
+    dense[f] = std::max(dense[f], at_instants[f]);  // point rows: the instant value
   }
   // Path families on a dense grid: the same rows at a scratch instant.
   const double tf_now = tf(x);
@@ -853,18 +583,25 @@ MotionProblem::Violations MotionProblem::violations(const double* x, double rate
   // Row templates built on instant 1 (an interior instant: every path row is present there).
   // Endpoint rows that interior instants skip (joint limits and velocity at s = 0, 1) hold by the
   // variable bounds and the point-to-point rest conditions.
-  add_path_rows(rows, std::min<int>(1, static_cast<int>(instants_.size()) - 1));
+  const int template_instant = std::min<int>(1, static_cast<int>(instants_.size()) - 1);
+  for (size_t f = 0; f < count; ++f) {
+    const size_t first = rows.size();
+    families_[f]->path_rows(template_instant, at_end(template_instant), rows);
+    for (size_t r = first; r < rows.size(); ++r) rows[r].family = static_cast<int>(f);
+  }
   for (int i = 0; i < samples; ++i) {
     st.s = static_cast<double>(i) / (samples - 1);
     st.w = spline_.weights(st.s);
     set_state(st, P, tf_now);
     compute(st, false);
     for (const Row& r : rows) {
-      const int f = static_cast<int>(r.family);
-      v.present[f] = true;
-      v.dense[f] = std::max(v.dense[f], violation(row_value(r, st), r.lo, r.hi));
+      present[r.family] = 1;
+      dense[r.family] = std::max(dense[r.family], violation(row_value(r, st), r.lo, r.hi));
     }
   }
+  Violations v;
+  for (size_t f = 0; f < count; ++f)
+    if (present[f]) v.push_back({constraint_registry()[family_entry_[f]].name, at_instants[f], dense[f]});
   return v;
 }
 

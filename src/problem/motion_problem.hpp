@@ -1,5 +1,6 @@
 #pragma once
-// The discretized optimal-motion problem of src/problem/README.md §4–§9 as a sparse NLP:
+// The discretized optimal-motion problem of src/problem/README.md §4–§9 as a sparse NLP, assembled
+// from the case's constraint families (problem/constraint.hpp) and its criterion (problem/criterion.hpp):
 //   min C(x)  s.t.  g_l ≤ g(x) ≤ g_u,  x_l ≤ x ≤ x_u
 // with x = (p_joint0, …, p_joint{n-1}, tf): npj − 4 spline parameters per joint (model order), then
 // tf when it is free. Every row is a function of the state at one instant; its Jacobian touches only
@@ -10,9 +11,14 @@
 
 #include <Eigen/Core>
 
+#include <memory>
+
 #include "dynamics/data.hpp"
 #include "model/model.hpp"
 #include "problem/case.hpp"
+#include "problem/constraint.hpp"
+#include "problem/criterion.hpp"
+#include "problem/instant.hpp"
 #include "trajectory/bspline.hpp"
 
 namespace motopt::problem {
@@ -21,28 +27,14 @@ namespace motopt::problem {
 /// 1 kHz control loop, and it bounds the samples of a motion at 10⁴ per second of tf.
 inline constexpr double kMaxSampleRateHz = 10000.0;
 
-/// Constraint families, in the order rows are laid out. Units of a family's rows (and of its
-/// reported violations) in brackets.
-enum class Family {
-  kJointLimits,   // eq. (13) [rad]
-  kActuator,      // eq. (14): u/u_stall + q̇/ω0 ∈ [−1, 1] [fraction of the envelope]
-  kVelocity,      // |q̇| ≤ q̇_max from the URDF [fraction of q̇_max]
-  kContact,       // eq. (15) friction cone, no take-off, CoP in the sole [wrench / robot weight]
-  kPosition,      // eq. (16), on links and on the centre of mass [m]
-  kHalfSpace,     // eq. (17) [m]
-  kOrientation,   // eq. (18) [sin of the angle error]
-  kCount
+/// Worst violation of one family's rows (bounds violated by how much, in the family's units), at
+/// the constraint instants and on a dense grid (path rows; point rows report their instant value).
+struct FamilyViolation {
+  std::string family;
+  double at_instants = 0.0, dense = 0.0;
 };
-const char* family_name(Family f);
-
-/// The state and dynamics of the motion at one instant.
-struct InstantState {
-  explicit InstantState(const Model& model);
-  double s = 0.0;                       // t / tf
-  trajectory::SplineWeights w;
-  Eigen::VectorXd q, qd, qdd;
-  dynamics::Data data;
-};
+/// The families with rows, in registry order.
+using Violations = std::vector<FamilyViolation>;
 
 /// Samples of a solved motion, one row per instant.
 struct TrajectorySample {
@@ -55,7 +47,7 @@ struct TrajectorySample {
 class MotionProblem {
  public:
   /// `model` must be rooted at case.support_link. Throws InputError on an unknown joint or link
-  /// in the case, or on an energy criterion without actuator data.
+  /// in the case, or on a family or criterion that needs actuator data the robot lacks.
   MotionProblem(const Case& c, const Model& model);
 
   int num_variables() const { return n_; }
@@ -70,7 +62,8 @@ class MotionProblem {
   /// Row and column of each Jacobian nonzero (C indexing), in the order jacobian() fills values.
   void jacobian_structure(int* rows, int* cols) const;
   bool row_is_linear(int row) const { return rows_[row].linear; }
-  Family row_family(int row) const { return rows_[row].family; }
+  /// The family of a row, by name (constraint_registry()).
+  const char* row_family(int row) const;
 
   double objective(const double* x);
   /// The energy of eq. (20) whatever the criterion (NaN without actuator data).
@@ -96,11 +89,6 @@ class MotionProblem {
   /// Worst violation per family (bounds violated by how much, in the family's units), at the
   /// constraint instants and on a dense grid of `rate` Hz over [0, tf] (path families only; the
   /// point families report their instant value in both).
-  struct Violations {
-    double at_instants[static_cast<int>(Family::kCount)] = {};
-    double dense[static_cast<int>(Family::kCount)] = {};
-    bool present[static_cast<int>(Family::kCount)] = {};
-  };
   Violations violations(const double* x, double rate);
 
   /// The motion sampled at exactly `rate` Hz: t = i/rate for i = 0 … ⌊tf·rate⌋ (the last sample
@@ -116,51 +104,38 @@ class MotionProblem {
   const std::vector<InstantState>& instants() const { return instants_; }
 
  private:
-  enum class Kind { kJointLimit, kActuator, kVelocity, kFrictionCone, kTakeOff, kCopXMax, kCopXMin, kCopYMax,
-                    kCopYMin, kPosition, kCom, kComEqual, kHalfSpace, kOrientation };
-  struct Row {
-    Kind kind;
-    Family family;
-    int instant;          // index into instants_
-    int index;            // joint, or spec index
-    int component;        // axis for position/orientation
-    double lo, hi;
-    bool linear;
-    bool tf_dependent;    // through q̇, q̈
-    std::vector<int> joints;
-    int jac_begin;
-    // A row comparing two instants (kComEqual): value(instant) − value(instant2); its Jacobian
-    // covers, per joint, the union `live2` of the spline parameters live at either instant.
-    int instant2 = -1;
-    std::vector<int> live2 = {};
-  };
+  using Row = problem::Row;
   double weight_of(const InstantState& st, int param) const;
+  bool at_end(int instant) const;
+  /// Index of the instant at s (every point instant is in the list: build_instants).
+  int instant_at(double s) const;
 
   void build_instants();
   void build_rows();
-  void add_path_rows(std::vector<Row>& rows, int instant) const;
   void ensure(const double* x, bool derivatives);
   void set_state(InstantState& st, const Eigen::MatrixXd& P, double tf) const;
   void compute(InstantState& st, bool derivatives) const;
-  double row_value(const Row& r, const InstantState& st) const;
+  double row_value(const Row& r, const InstantState& st) const {
+    return families_[r.family]->value(r, st);
+  }
   struct Scratch;
-  /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd. Uses s.J_link, s.J_com
-  /// and st.data's scratch (CoM rows).
+  /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd (zeroed first).
   void row_gradient(const Row& r, InstantState& st, Scratch& s, double* cq, double* cqd, double* cqdd) const;
-  double integrand(const InstantState& st, Criterion criterion) const;
-  double integral(const double* x, Criterion criterion);
-  Vector6 contact_coefficients(Kind k) const;
+  InstantInfo info(int i) const { return {i, quad_weight_[i]}; }
 
   const Case& c_;
   const Model& model_;
   trajectory::PointToPointSpline spline_;
   dynamics::JointFriction friction_;
-  Eigen::VectorXd q_lo_, q_hi_;          // joint limits with the case's overrides (rad)
-  Eigen::VectorXd joule_coefficient_;    // R_j / Kem_j² (energy criterion)
-  std::vector<int> position_link_, half_space_link_, orientation_link_;
-  double weight_ = 1.0;                  // m g, N: scale of the contact rows
-  int n_ = 0, nnz_ = 0;
+  double weight_ = 1.0;                  // m g, N: scale of the wrench rows
   std::vector<int> all_joints_;          // 0 … nq−1
+  ProblemContext ctx_;
+  std::vector<std::unique_ptr<ConstraintFamily>> families_;  // the case's, in registry order
+  std::vector<int> family_entry_;        // each one's index in constraint_registry()
+  std::unique_ptr<Criterion> criterion_;
+  std::unique_ptr<Criterion> energy_;    // for reporting; null without actuator data
+  JointRanges ranges_;                   // joint ranges and fixed joints from the families (rad)
+  int n_ = 0, nnz_ = 0;
 
   std::vector<InstantState> instants_;
   std::vector<double> quad_weight_;      // trapezoid weight per instant, × tf gives dt share
@@ -173,25 +148,17 @@ class MotionProblem {
   Eigen::MatrixXd P_;
   std::vector<std::vector<int>> rows_at_instant_;     // per instant, its rows (a two-instant row at both)
   // Hessian scratch.
-  int threads_ = 1;                                   // max(1, case.threads), read at construction
+  int threads_ = 1;                                   // max(1, solver.threads), read at construction
   std::vector<InstantState> hess_states_;             // one scratch state per thread
   Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
   Eigen::MatrixXd hess_sA_;                           // one instant's Hs·A, 3nq × 4nq (live parameters)
   std::vector<Eigen::MatrixXd> hess_state_;           // per instant: ∂²ℓ_i/∂(q, q̇, q̈)², 3nq × 3nq
   Eigen::VectorXd hess_tf_col_, hess_tf_share_;       // the tf column; one instant's share of ∇L at x
-  /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the objective
-  /// term of instant i and the rows at i; `lambda` null: the objective's share only. Uses s.dphi_du
-  /// and add_row_state_gradient's scratch.
+  /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the criterion's
+  /// share at i and the rows at i; `lambda` null: the criterion's share only.
   void instant_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
                               double* out) const;
-  /// ℓ_i's dependence on the joint torques u and the base wrench W: y = ∂ℓ/∂u, z = ∂ℓ/∂W, the
-  /// (diagonal) curvatures ∂²ℓ/∂u², ∂²ℓ/∂W², and ∂²ℓ/∂u_j∂q̇_j. Must cover every row kind that
-  /// depends on u or W (the Hessian test checks each family).
-  struct DynamicsWeights {
-    Eigen::VectorXd y, d2u;
-    Vector6 z, d2W;
-    double u_qd = 0.0;
-  };
+  /// ℓ_i's dependence on u and W (DynamicsWeights) from the criterion and the kDynamics rows.
   void instant_dynamics_weights(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                 DynamicsWeights& out) const;
   /// The workspace of one thread's evaluations, sized once at construction (nothing is allocated
@@ -200,9 +167,7 @@ class MotionProblem {
     explicit Scratch(int nq);
     Eigen::VectorXd cq, cqd, cqdd;           // a row's ∂/∂q, ∂/∂q̇, ∂/∂q̈ (row_gradient's output), nq each
     Eigen::VectorXd cq2, cqd2, cqdd2;        // the same at a two-instant row's second instant (jacobian)
-    Eigen::Matrix<double, 6, Eigen::Dynamic> J_link;  // link_jacobian of a position or half-space row, 6 × nq
-    Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;   // center_of_mass_jacobian of a CoM row, 3 × nq
-    Eigen::VectorXd dphi_du;                 // ∂φ/∂u of the criterion (instant_state_gradient), nq
+    RowScratch rows;                         // the families' and the criterion's workspace
     Eigen::VectorXd g;                       // ∂ℓ_i/∂(q, q̇, q̈) (add_instant_lagrangian_gradient), 3nq
     Eigen::VectorXd g0, g1;                  // Hessian: state gradients at the instant and at a moved q, 3nq
     Eigen::MatrixXd J, JtD, Hv;              // Hessian: ∂(u, W)/∂(q̇, q̈), Jᵀ diag(∂²ℓ/∂(u, W)²), velocity_hessian
@@ -216,18 +181,16 @@ class MotionProblem {
     for (int r : rows_at_instant_[i])
       if (lambda[r] != 0.0) f(rows_[r], (rows_[r].instant2 == i ? -1.0 : 1.0) * lambda[r]);
   }
-  /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st. Uses s.cq, s.cqd, s.cqdd and
-  /// row_gradient's scratch.
+  /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
   void add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s, double* out) const;
   /// instant_state_gradient by another route, for the Hessian's differences along q, so without the
-  /// terms constant in q (they cancel there: the linear rows, the actuator's q̇ term): the
-  /// criterion and the rows through u and W as dynamics::rnea_vjp of instant_dynamics_weights, the
-  /// rows that are functions of q by row_gradient. Reads no dtau_* matrix, so st may come from an
-  /// update without them.
+  /// terms constant in q (they cancel there: kNone rows, the actuator's q̇ term): the criterion
+  /// and the kDynamics rows as dynamics::rnea_vjp of instant_dynamics_weights, the kState rows and
+  /// criterion by their gradients. Reads no dtau_* matrix, so st may come from an update without them.
   void hessian_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                               DynamicsWeights& dw, Scratch& s, double* out) const;
   /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
-  /// weights, and the tf entry). Uses s.g and instant_state_gradient's scratch.
+  /// weights, and the tf entry).
   void add_instant_lagrangian_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                                        Scratch& s, double* out) const;
   double eval_seconds_ = 0.0;

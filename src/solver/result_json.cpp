@@ -4,8 +4,6 @@
 
 namespace motopt::solver {
 namespace {
-using problem::Family;
-constexpr int kFamilies = static_cast<int>(Family::kCount);
 
 // JSON has no NaN/inf: non-finite numbers are written as null.
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
@@ -26,13 +24,11 @@ nlohmann::ordered_json result_to_json(const SolveResult& r, const Model& model, 
   j["size"] = {{"variables", r.n}, {"constraints", r.m}, {"jacobian_nonzeros", r.nnz_jacobian}};
   nlohmann::ordered_json vi, vd;
   double worst_i = 0, worst_d = 0;
-  for (int f = 0; f < kFamilies; ++f) {
-    if (!r.violations.present[f]) continue;
-    const char* name = problem::family_name(static_cast<Family>(f));
-    vi[name] = r.violations.at_instants[f];
-    vd[name] = r.violations.dense[f];
-    worst_i = std::max(worst_i, r.violations.at_instants[f]);
-    worst_d = std::max(worst_d, r.violations.dense[f]);
+  for (const problem::FamilyViolation& v : r.violations) {
+    vi[v.family] = v.at_instants;
+    vd[v.family] = v.dense;
+    worst_i = std::max(worst_i, v.at_instants);
+    worst_d = std::max(worst_d, v.dense);
   }
   j["violation"] = {{"at_instants", worst_i}, {"dense", worst_d}, {"at_instants_by_family", vi}, {"dense_by_family", vd}};
   j["time"] = {{"total", r.time_total}, {"ipopt", r.time_ipopt}, {"evaluations", r.time_evaluations},
@@ -64,15 +60,10 @@ SolveResult result_from_json(const nlohmann::json& j) {
     r.n = j.at("size").at("variables").get<int>();
     r.m = j.at("size").at("constraints").get<int>();
     r.nnz_jacobian = j.at("size").at("jacobian_nonzeros").get<int>();
-    for (int f = 0; f < kFamilies; ++f) {
-      const char* name = problem::family_name(static_cast<Family>(f));
+    for (const problem::ConstraintEntry& e : problem::constraint_registry()) {  // in registry order
       const auto& vi = j.at("violation").at("at_instants_by_family");
       const auto& vd = j.at("violation").at("dense_by_family");
-      if (vi.contains(name)) {
-        r.violations.present[f] = true;
-        r.violations.at_instants[f] = vi.at(name).get<double>();
-        r.violations.dense[f] = vd.at(name).get<double>();
-      }
+      if (vi.contains(e.name)) r.violations.push_back({e.name, vi.at(e.name).get<double>(), vd.at(e.name).get<double>()});
     }
     r.time_total = j.at("time").at("total").get<double>();
     r.time_ipopt = j.at("time").at("ipopt").get<double>();

@@ -70,12 +70,11 @@ Model load_case_model(const problem::Case& c) {
   const std::string sidecar = c.actuators.empty() ? default_actuators_path(c.urdf) : c.actuators;
   try {
     return load_model(c.urdf, c.support_link, c.actuators.empty() ? std::nullopt : std::optional<std::string>(c.actuators));
+  } catch (const UnknownRootLink& e) {
+    throw InputError(c.file, 0, "robot.support_link", e.what());
   } catch (const InputError& e) {
-    const std::string what = e.what();
-    const char* key = what.find("root link '" + c.support_link + "'") != std::string::npos ? "robot.support_link"
-                      : what.rfind(sidecar, 0) == 0                                           ? "robot.actuators"
-                                                                                              : "robot.urdf";
-    throw InputError(c.file + ": key '" + key + "': " + what);
+    const char* key = e.file() == sidecar ? "robot.actuators" : "robot.urdf";
+    throw InputError(c.file, 0, key, e.what());
   }
 }
 
@@ -93,7 +92,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
     o.SetStringValue("hessian_approximation", "exact");
   } else {
     o.SetStringValue("hessian_approximation", "limited-memory");
-    o.SetIntegerValue("limited_memory_max_history", c.lbfgs_history);
+    o.SetIntegerValue("limited_memory_max_history", c.solver.lbfgs_history);
     // src/problem/README.md §12: folds the low-rank update into the matrix instead of ≈ 2·history back-solves.
     o.SetStringValue("limited_memory_aug_solver", "extended");
   }
@@ -102,10 +101,10 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   o.SetNumericValue("mumps_pivtol", 1e-10);
   o.SetIntegerValue("mumps_scaling", 0);
   o.SetNumericValue("tol", tol);
-  o.SetNumericValue("constr_viol_tol", c.constr_viol_tol);
-  o.SetNumericValue("acceptable_tol", c.acceptable_tol);
+  o.SetNumericValue("constr_viol_tol", c.solver.constr_viol_tol);
+  o.SetNumericValue("acceptable_tol", c.solver.acceptable_tol);
   o.SetIntegerValue("max_iter", max_iter);
-  o.SetNumericValue("max_cpu_time", c.max_cpu_time);
+  o.SetNumericValue("max_cpu_time", c.solver.max_cpu_time);
   if (warm) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("mu_init", 1e-4);
@@ -115,7 +114,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
     // longer; 1e-2 needed 36% fewer iterations than L-BFGS then exact over 38 sweep cases.
     o.SetNumericValue("mu_init", 1e-2);
   }
-  for (const auto& [k, v] : c.ipopt_options)
+  for (const auto& [k, v] : c.solver.ipopt_options)
     if (!set_option(*app, k, v))
       throw InputError(c.file + ": key 'solver.ipopt." + k + "': Ipopt rejects the option or its value '" + v + "'");
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("Ipopt failed to initialize");
@@ -140,19 +139,19 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   result.nnz_jacobian = problem.num_jacobian_nonzeros();
 
   Ipopt::ApplicationReturnStatus status;
-  if (c.hessian == "lbfgs" || c.hessian == "exact") {
-    status = run_ipopt(c, problem, c.hessian == "exact", c.max_iter, c.tol, options.warm_start, options, result, t0);
+  if (c.solver.hessian == "lbfgs" || c.solver.hessian == "exact") {
+    status = run_ipopt(c, problem, c.solver.hessian == "exact", c.solver.max_iter, c.solver.tol, options.warm_start, options, result, t0);
   } else {
     // Phase 1: L-BFGS, cheap iterations, to the neighbourhood of a solution; phase 2: the exact
     // Hessian from there (with the multipliers) to meet the optimality conditions.
-    status = run_ipopt(c, problem, false, std::min(c.max_iter, c.lbfgs_iterations), c.tol, options.warm_start, options,
+    status = run_ipopt(c, problem, false, std::min(c.solver.max_iter, c.solver.lbfgs_iterations), c.solver.tol, options.warm_start, options,
                        result, t0);
     const bool phase1_done = status == Ipopt::Solve_Succeeded;
     const bool have_iterate = static_cast<int>(result.x.size()) == result.n;
     const bool stop = status == Ipopt::User_Requested_Stop;
-    if (!phase1_done && !stop && have_iterate && result.iterations < c.max_iter) {
+    if (!phase1_done && !stop && have_iterate && result.iterations < c.solver.max_iter) {
       WarmStart ws{result.x, result.z_L, result.z_U, result.lambda};
-      status = run_ipopt(c, problem, true, c.max_iter - result.iterations, c.tol, ws, options, result, t0);
+      status = run_ipopt(c, problem, true, c.solver.max_iter - result.iterations, c.solver.tol, ws, options, result, t0);
     }
   }
   // Ipopt's error statuses (−10 and below) leave no usable iterate.
@@ -174,7 +173,7 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   }
   result.tf = problem.tf(result.x.data());
   result.energy = problem.energy(result.x.data());
-  result.violations = problem.violations(result.x.data(), c.dense_check_rate);
+  result.violations = problem.violations(result.x.data(), c.solver.dense_check_rate);
   const bool finite_x = std::all_of(result.x.begin(), result.x.end(), [](double v) { return std::isfinite(v); });
   if (!finite_x || !std::isfinite(result.objective) || !std::isfinite(result.tf) ||
       !(std::isfinite(result.energy) || !model.has_actuators))

@@ -49,7 +49,7 @@ struct SolveResult {
   double primal_infeasibility = 0, dual_infeasibility = 0;  // unscaled, max norm
   int n = 0, m = 0, nnz_jacobian = 0;
   std::vector<double> x, z_L, z_U, lambda;
-  problem::MotionProblem::Violations violations;
+  problem::Violations violations;
   double time_total = 0, time_ipopt = 0, time_evaluations = 0;  // wall-clock s
   int evaluations = 0;
   std::vector<IterationLog> log;

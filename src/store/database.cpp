@@ -25,8 +25,6 @@
 namespace motopt::store {
 namespace {
 
-using problem::Family;
-constexpr int kFamilies = static_cast<int>(Family::kCount);
 // Shortest hash prefix `find_case` accepts: 16⁶ ≈ 1.7e7 values, unique in any realistic study.
 constexpr size_t kMinHashPrefix = 6;
 
@@ -785,12 +783,10 @@ void Database::record_result(const std::string& hash, const solver::SolveResult&
 
   double worst_instants = 0.0, worst_dense = 0.0;
   nlohmann::ordered_json by_family = nlohmann::ordered_json::object();
-  for (int f = 0; f < kFamilies; ++f) {
-    if (!r.violations.present[f]) continue;
-    const double vi = r.violations.at_instants[f], vd = r.violations.dense[f];
-    worst_instants = std::max(worst_instants, vi);
-    worst_dense = std::max(worst_dense, vd);
-    by_family[problem::family_name(static_cast<Family>(f))] = {{"at_instants", num(vi)}, {"dense", num(vd)}};
+  for (const problem::FamilyViolation& v : r.violations) {
+    worst_instants = std::max(worst_instants, v.at_instants);
+    worst_dense = std::max(worst_dense, v.dense);
+    by_family[v.family] = {{"at_instants", num(v.at_instants)}, {"dense", num(v.dense)}};
   }
   {
     Statement st(

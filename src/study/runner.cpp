@@ -299,7 +299,7 @@ int worker_main() {
   try {
     const auto req = nlohmann::json::parse(input);
     problem::Case c = parse_case_text(req.at("case_toml").get<std::string>(), req.at("origin").get<std::string>());
-    c.threads = std::max(1, req.value("threads", 1));
+    c.solver.threads = std::max(1, req.value("threads", 1));
     const Model model = solver::load_case_model(c);
     solver::SolveOptions opts;
     if (req.contains("warm_start")) {

@@ -180,7 +180,7 @@ Study load_study(const std::string& path) {
   st.name = tu::get_string_or(path, doc, "", "name", std::filesystem::path(path).stem().string());
   // The name is the default database's file name (results/<name>.sqlite): one plain file name.
   if (!is_plain_name(st.name))
-    throw InputError(tu::where(path, doc.get("name") ? doc.get("name") : &doc, "name") + ": '" + st.name +
+    throw tu::key_error(path, doc.get("name") ? doc.get("name") : &doc, "name", "'" + st.name +
                      "' must be 1 to " + std::to_string(kMaxNameLength) +
                      " letters, digits, '.', '_' or '-', not starting with '.' (it names results/<name>.sqlite)");
   st.description = tu::get_string_or(path, doc, "", "description", "");
@@ -205,8 +205,7 @@ Study load_study(const std::string& path) {
       base = tu::parse_file(base_file);
     } catch (const InputError& e) {
       // Unreadable or empty; its syntax errors keep their own FILE:LINE:COL first.
-      if (std::string(e.what()).rfind(base_file + ":", 0) == 0 && std::string(e.what()).find("TOML syntax error") != std::string::npos)
-        throw;
+      if (e.file() == base_file && e.problem().rfind("TOML syntax error", 0) == 0) throw;
       throw InputError(at + ": " + e.what());
     }
     if (!base.contains("robot") && (base.contains("base") || base.contains("grid")))
@@ -215,7 +214,7 @@ Study load_study(const std::string& path) {
   } else if (const auto* t = b->as_table()) {
     base = *t;
   } else {
-    throw InputError(tu::where(path, b, "base") + ": expected a case file name or a table");
+    throw tu::key_error(path, b, "base", "expected a case file name or a table");
   }
   // Resolve the robot paths once, so stored cases do not depend on where they were read from:
   // the base's against the base's directory, those a `set` or an axis gives against the study's.
@@ -225,13 +224,13 @@ Study load_study(const std::string& path) {
   // Fixed changes to the base for every case of the study: set = { "dotted.key" = value, … }.
   if (const toml::node* sn = doc.get("set")) {
     const toml::table* st_set = sn->as_table();
-    if (!st_set) throw InputError(tu::where(path, sn, "set") + ": expected a table { \"dotted.key\" = value }");
+    if (!st_set) throw tu::key_error(path, sn, "set", "expected a table { \"dotted.key\" = value }");
     for (const auto& [k, v] : *st_set) problem::set_path(base, std::string(k.str()), v, tu::where(path, &v, "set." + std::string(k.str())));
     absolutize_robot_paths(base, dir);
     try {
       problem::parse_case(base, base_file, "");
     } catch (const InputError& e) {
-      throw InputError(tu::where(path, sn, "set") + ": " + e.what());
+      throw tu::key_error(path, sn, "set", std::string(e.what()));
     }
   }
 
@@ -239,7 +238,7 @@ Study load_study(const std::string& path) {
   if (const toml::node* g = doc.get("grid")) {
     grids = g->as_array();
     if (!grids || !grids->is_array_of_tables())
-      throw InputError(tu::where(path, g, "grid") + ": expected [[grid]] tables");
+      throw tu::key_error(path, g, "grid", "expected [[grid]] tables");
   }
   // The grids are used in place: toml++ copies lose the source positions errors cite.
   const toml::table base_only{{"name", "base"}};  // no grid: the base case alone
@@ -256,15 +255,15 @@ Study load_study(const std::string& path) {
     tu::check_keys(path, g, gp, {"name", "axes", "zip"});
     const std::string gname = tu::get_string_or(path, g, gp, "name", "grid" + std::to_string(gi));
     if (!is_plain_name(gname))
-      throw InputError(tu::where(path, g.get("name") ? g.get("name") : &g, gp + "name") + ": '" + gname +
+      throw tu::key_error(path, g.get("name") ? g.get("name") : &g, gp + "name", "'" + gname +
                        "' must be 1 to " + std::to_string(kMaxNameLength) +
                        " letters, digits, '.', '_' or '-', not starting with '.'");
     if (!names.insert(gname).second)
-      throw InputError(tu::where(path, g.get("name") ? g.get("name") : &g, gp + "name") + ": duplicate grid name '" + gname + "'");
+      throw tu::key_error(path, g.get("name") ? g.get("name") : &g, gp + "name", "duplicate grid name '" + gname + "'");
     std::vector<Axis> axes;
     if (const toml::node* a = g.get("axes")) {
       const toml::table* at = a->as_table();
-      if (!at) throw InputError(tu::where(path, a, gp + "axes") + ": expected a table of axes");
+      if (!at) throw tu::key_error(path, a, gp + "axes", "expected a table of axes");
       // In the order of the file (toml++ iterates tables by key): the last axis varies fastest.
       std::vector<std::pair<std::string, const toml::node*>> ordered;
       for (const auto& [k, v] : *at) ordered.emplace_back(std::string(k.str()), &v);
@@ -276,7 +275,7 @@ Study load_study(const std::string& path) {
     }
     if (const toml::node* z = g.get("zip")) {
       const toml::array* za = z->as_array();
-      if (!za || !za->is_array_of_tables()) throw InputError(tu::where(path, z, gp + "zip") + ": expected [[grid.zip]] tables");
+      if (!za || !za->is_array_of_tables()) throw tu::key_error(path, z, gp + "zip", "expected [[grid.zip]] tables");
       for (size_t zi = 0; zi < za->size(); ++zi) {
         const toml::table& zt = *(*za)[zi].as_table();
         Axis axis;
@@ -285,11 +284,10 @@ Study load_study(const std::string& path) {
           axis.keys.push_back(key);
           axis.values.push_back(axis_values(path, v, gp + "zip[" + std::to_string(zi) + "]." + key, max_cases));
           if (axis.values.back().size() != axis.values.front().size())
-            throw InputError(tu::where(path, &v, gp + "zip[" + std::to_string(zi) + "]." + key) +
-                             ": zipped fields must have equal lengths (" + std::to_string(axis.values.back().size()) +
+            throw tu::key_error(path, &v, gp + "zip[" + std::to_string(zi) + "]." + key, "zipped fields must have equal lengths (" + std::to_string(axis.values.back().size()) +
                              " vs " + std::to_string(axis.values.front().size()) + ")");
         }
-        if (axis.keys.empty()) throw InputError(tu::where(path, &zt, gp + "zip[" + std::to_string(zi) + "]") + ": empty zip");
+        if (axis.keys.empty()) throw tu::key_error(path, &zt, gp + "zip[" + std::to_string(zi) + "]", "empty zip");
         axes.push_back(std::move(axis));
       }
     }
@@ -336,7 +334,7 @@ Study load_study(const std::string& path) {
       } catch (const InputError& e) {
         std::string fields;
         for (const auto& [k, v] : sc.fields) fields += (fields.empty() ? "" : ", ") + k + " = " + v;
-        throw InputError(tu::where(path, &g, gp.substr(0, gp.size() - 1)) + ": grid '" + gname + "' case " +
+        throw tu::key_error(path, &g, gp.substr(0, gp.size() - 1), "grid '" + gname + "' case " +
                          std::to_string(c) + " (" + fields + "): " + e.what());
       }
       st.cases.push_back(std::move(sc));

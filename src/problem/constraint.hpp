@@ -1,0 +1,78 @@
+#pragma once
+// A constraint family: one file under src/problem/constraints/ holds its case keys (ConstraintSpec,
+// read through the case schema), its rows at an instant, their values, their state gradients, its
+// share of the Hessian and its dense-check rule (ConstraintFamily). It registers in one line of
+// src/problem/registry.cpp.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "problem/instant.hpp"
+
+namespace motopt::problem {
+
+class CaseReader;
+
+/// One row of g(x): a family's value at one instant (or the difference of its values at two).
+struct Row {
+  int family = 0;          // index of its family in the problem
+  int kind = 0;            // family-local: which of the family's rows at an instant
+  int instant = -1;        // index into the problem's instants
+  int index = 0;           // family-local: a joint, an element of the family's list
+  int component = 0;       // family-local: an axis
+  double lo = 0.0, hi = 0.0;
+  bool linear = false;     // linear in x (declared to Ipopt)
+  bool tf_dependent = false;  // through q̇, q̈: has a tf column
+  std::vector<int> joints;    // the joints its gradient may touch, in the order gradient() fills them
+  int jac_begin = 0;          // set by the problem
+  // A row comparing two instants: value(instant) − value(instant2); its Jacobian covers, per joint,
+  // the union `live2` of the spline parameters live at either (set by the problem).
+  int instant2 = -1;
+  std::vector<int> live2 = {};
+};
+
+/// Joint ranges imposed by families (rad): they bound the spline's end parameters and clamp the
+/// initial guess; a fixed joint (finite `fixed`) has every parameter equal to its value (eq. 19).
+struct JointRanges {
+  Eigen::VectorXd lo, hi, fixed;
+};
+
+class ConstraintFamily {
+ public:
+  virtual ~ConstraintFamily() = default;
+  virtual Curvature curvature() const = 0;
+  /// Rows at a path instant: every constraint instant, and every sample of the dense check.
+  /// `at_end`: s = 0 or 1, where the variable bounds already hold joint values and q̇ = 0.
+  virtual void path_rows(int instant, bool at_end, std::vector<Row>& rows) const {}
+  /// The instants (s = t/tf) of the family's point rows.
+  virtual void point_instants(std::vector<double>& s) const {}
+  /// Rows at the family's own instants, checked there only.
+  virtual void point_rows(const InstantOf& instant_of, std::vector<Row>& rows) const {}
+  virtual double value(const Row& r, const InstantState& st) const = 0;
+  /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd (zeroed here).
+  virtual void gradient(const Row& r, InstantState& st, RowScratch& s, double* cq, double* cqd, double* cqdd) const = 0;
+  /// kDynamics rows: multiplier l times the row's y, z and curvatures, added into w.
+  virtual void add_dynamics_weights(const Row& r, const InstantState& st, double l, DynamicsWeights& w) const {}
+  virtual void restrict_joints(JointRanges& ranges) const {}
+};
+
+/// A family as a case gives it: its keys, parsed and validated, independent of the robot.
+class ConstraintSpec {
+ public:
+  virtual ~ConstraintSpec() = default;
+  /// The family on a robot (link and joint names resolved; InputError naming the key otherwise).
+  virtual std::unique_ptr<ConstraintFamily> bind(const ProblemContext& ctx) const = 0;
+};
+
+/// A registered family. `read` declares its keys (under the case's root and [constraints]) and
+/// returns its spec, or null when the case does not use it.
+struct ConstraintEntry {
+  const char* name;   // in reports: violations by family
+  const char* unit;   // of its rows and violations
+  std::shared_ptr<const ConstraintSpec> (*read)(CaseReader& root, CaseReader& constraints);
+};
+
+/// Every family, in the order their rows are laid out (src/problem/registry.cpp).
+const std::vector<ConstraintEntry>& constraint_registry();
+
+}  // namespace motopt::problem

@@ -1,0 +1,39 @@
+// Every constraint family and criterion, one line each. Families lay out their rows in this order.
+#include "problem/constraint.hpp"
+#include "problem/constraints/actuator.hpp"
+#include "problem/constraints/contact.hpp"
+#include "problem/constraints/fixed_joints.hpp"
+#include "problem/constraints/half_space.hpp"
+#include "problem/constraints/joint_limits.hpp"
+#include "problem/constraints/orientation.hpp"
+#include "problem/constraints/position.hpp"
+#include "problem/constraints/velocity.hpp"
+#include "problem/criteria/energy.hpp"
+#include "problem/criteria/torque_squared.hpp"
+#include "problem/criterion.hpp"
+
+namespace motopt::problem {
+
+const std::vector<ConstraintEntry>& constraint_registry() {
+  static const std::vector<ConstraintEntry> families = {
+      {"joint_limits", "rad", &JointLimitsSpec::read},
+      {"actuator", "fraction of the envelope", &ActuatorSpec::read},
+      {"velocity", "fraction of q̇_max", &VelocitySpec::read},
+      {"contact", "wrench / robot weight", &ContactSpec::read},
+      {"position", "m", &PositionsSpec::read},
+      {"half_space", "m", &HalfSpacesSpec::read},
+      {"orientation", "sin of the angle error", &OrientationsSpec::read},
+      {"fixed_joints", "rad", &FixedJointsSpec::read},
+  };
+  return families;
+}
+
+const std::vector<CriterionEntry>& criterion_registry() {
+  static const std::vector<CriterionEntry> criteria = {
+      {"energy", "the energy of eq. (20), J", &EnergySpec::read},
+      {"torque_squared", "∫ Σ u² dt", &TorqueSquaredSpec::read},
+  };
+  return criteria;
+}
+
+}  // namespace motopt::problem
