@@ -1,13 +1,16 @@
 // Points fixed in links (position, Jacobian, speed along a direction and its derivatives) against
-// central differences on the test robots and random trees.
+// central differences on the test robots and random trees; segment–segment distance against a
+// dense minimisation, its gradient against central differences.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,6 +18,7 @@
 
 #include "dynamics/kinematics.hpp"
 #include "dynamics/rnea.hpp"
+#include "dynamics/segment_distance.hpp"
 #include "test_util.hpp"
 
 namespace motopt {
@@ -308,6 +312,256 @@ TEST(Kinematics, PointsOnTheRootBodyStandStill) {
   dynamics::point_jacobian(model, data, waist, p_link, J);
   EXPECT_TRUE(J.isZero(0.0));
   EXPECT_EQ(dynamics::point_position(model, data, waist, p_link), model.links[waist].X_body_link.act(p_link));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Segment–segment distance.
+
+using dynamics::SegmentDistance;
+using dynamics::segment_distance;
+using LVector3 = Eigen::Matrix<long double, 3, 1>;
+
+template <class... T>
+std::string describe(const T&... parts) {
+  std::ostringstream os;
+  (os << ... << parts);
+  return os.str();
+}
+
+/// Distance from p to the segment [b0, b1] (projection clamped to the segment), in long double.
+long double point_segment_distance(const LVector3& p, const LVector3& b0, const LVector3& b1) {
+  const LVector3 d = b1 - b0;
+  const long double dd = d.squaredNorm();
+  const long double t = dd > 0 ? std::clamp((p - b0).dot(d) / dd, 0.0L, 1.0L) : 0.0L;
+  return (p - b0 - t * d).norm();
+}
+
+/// Reference distance, by brute force along A in long double: f(s) = distance from a(s) to B on a
+/// grid of 4001 values of s, then ternary search in the two cells around the best grid value
+/// (f is convex: a partial minimum of the convex |a(s) − b(t)|). Accurate to ~1e-18 × extent.
+long double dense_distance(const Vector3& a0d, const Vector3& a1d, const Vector3& b0d, const Vector3& b1d) {
+  const LVector3 a0 = a0d.cast<long double>(), a1 = a1d.cast<long double>();
+  const LVector3 b0 = b0d.cast<long double>(), b1 = b1d.cast<long double>();
+  const auto f = [&](long double s) { return point_segment_distance(a0 + s * (a1 - a0), b0, b1); };
+  constexpr int kGrid = 4000;
+  int best = 0;
+  long double f_best = f(0.0L);
+  for (int i = 1; i <= kGrid; ++i)
+    if (const long double v = f(static_cast<long double>(i) / kGrid); v < f_best) f_best = v, best = i;
+  long double lo = std::max(0, best - 1) / static_cast<long double>(kGrid);
+  long double hi = std::min(kGrid, best + 1) / static_cast<long double>(kGrid);
+  for (int it = 0; it < 200; ++it) {
+    const long double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+    if (f(m1) < f(m2)) hi = m2;
+    else lo = m1;
+  }
+  return std::min(f_best, f(0.5L * (lo + hi)));
+}
+
+double extent(const Vector3& a0, const Vector3& a1, const Vector3& b0, const Vector3& b1) {
+  return std::max({a0.cwiseAbs().maxCoeff(), a1.cwiseAbs().maxCoeff(), b0.cwiseAbs().maxCoeff(),
+                   b1.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min()});
+}
+
+// segment_distance rounds a few dozen operations on coordinates of size `extent`: measured
+// ≤ 2.5 eps × extent on every family below, near-parallel ones down to sin θ = 1e-14 included;
+// 1e-14 × extent leaves a factor 18. The optimality conditions hold to the same rounding.
+constexpr double kDistanceRelTol = 1e-14;
+
+/// Distance against the dense reference, the result's own consistency (points on the segments at
+/// s, t; n unit along point_a − point_b) and the optimality conditions of the closest pair:
+/// g_s = (point_a − point_b)·d_a is 0 for s inside (0, 1), ≥ 0 at s = 0 and ≤ 0 at s = 1, and
+/// likewise g_t = −(point_a − point_b)·d_b in t (the slopes of half the squared distance).
+void expect_closest_pair(const Vector3& a0, const Vector3& a1, const Vector3& b0, const Vector3& b1,
+                         const std::string& what) {
+  const SegmentDistance r = segment_distance(a0, a1, b0, b1);
+  const double scale = extent(a0, a1, b0, b1), tol = kDistanceRelTol * scale;
+  ASSERT_NEAR(r.distance, static_cast<double>(dense_distance(a0, a1, b0, b1)), tol) << what;
+  ASSERT_GE(r.s, 0.0) << what;
+  ASSERT_LE(r.s, 1.0) << what;
+  ASSERT_GE(r.t, 0.0) << what;
+  ASSERT_LE(r.t, 1.0) << what;
+  ASSERT_LT((r.point_a - (a0 + r.s * (a1 - a0))).cwiseAbs().maxCoeff(), tol) << what;
+  ASSERT_LT((r.point_b - (b0 + r.t * (b1 - b0))).cwiseAbs().maxCoeff(), tol) << what;
+  ASSERT_EQ(r.distance, (r.point_a - r.point_b).norm()) << what;
+  if (r.distance > 0.0) {
+    ASSERT_NEAR(r.n.norm(), 1.0, 1e-15) << what;
+    ASSERT_LT((r.n * r.distance - (r.point_a - r.point_b)).cwiseAbs().maxCoeff(), tol) << what;
+  } else {
+    ASSERT_TRUE(r.n.isZero(0.0)) << what;
+  }
+  const Vector3 diff = r.point_a - r.point_b;
+  const double ga = diff.dot(a1 - a0), gb = -diff.dot(b1 - b0);  // g_s, g_t
+  const double gtol = 4.0 * tol * scale, inf = std::numeric_limits<double>::infinity();
+  ASSERT_GE(ga, r.s < 1.0 ? -gtol : -inf) << what;
+  ASSERT_LE(ga, r.s > 0.0 ? gtol : inf) << what;
+  ASSERT_GE(gb, r.t < 1.0 ? -gtol : -inf) << what;
+  ASSERT_LE(gb, r.t > 0.0 ? gtol : inf) << what;
+  // The same distance with the segments swapped or reversed.
+  ASSERT_NEAR(segment_distance(b0, b1, a0, a1).distance, r.distance, tol) << what << " (swapped)";
+  ASSERT_NEAR(segment_distance(a1, a0, b1, b0).distance, r.distance, tol) << what << " (reversed)";
+}
+
+Vector3 random_vector(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  return {u(rng), u(rng), u(rng)};
+}
+
+Vector3 random_unit(std::mt19937& rng) {
+  Vector3 x;
+  do x = random_vector(rng);
+  while (x.norm() < 0.1);
+  return x.normalized();
+}
+
+TEST(SegmentDistance, MatchesDenseMinimisationOnRandomSegmentsAtSeveralScales) {
+  std::mt19937 rng(201);
+  for (double scale : {1.0, 1e-3, 1e3}) {
+    for (int k = 0; k < 300; ++k) {
+      const Vector3 a0 = scale * random_vector(rng), a1 = scale * random_vector(rng);
+      const Vector3 b0 = scale * random_vector(rng), b1 = scale * random_vector(rng);
+      ASSERT_NO_FATAL_FAILURE(expect_closest_pair(a0, a1, b0, b1, describe("scale ", scale, " case ", k)));
+    }
+  }
+}
+
+/// A around the centre c along u, B along u tilted by `angle` about a perpendicular axis, offset
+/// from A's line by `offset` along the common normal and shifted along u by `shift`.
+struct NearParallel {
+  Vector3 a0, a1, b0, b1;
+};
+
+NearParallel near_parallel(std::mt19937& rng, double angle, double offset, double shift) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vector3 c = random_vector(rng), dir = random_unit(rng), perp = dir.unitOrthogonal(), normal = dir.cross(perp);
+  const Vector3 dir_b = std::cos(angle) * dir + std::sin(angle) * perp;
+  const Vector3 c_b = c + offset * normal + shift * dir;
+  const double half_a = 0.5 * (1.0 + 0.3 * u(rng)), half_b = 0.4 * (1.0 + 0.3 * u(rng));
+  return {c - half_a * dir, c + half_a * dir, c_b - half_b * dir_b, c_b + half_b * dir_b};
+}
+
+TEST(SegmentDistance, MatchesDenseMinimisationOnNearParallelSegments) {
+  std::mt19937 rng(202);
+  for (double angle : {0.0, 1e-14, 1e-12, 1e-9, 1e-6, 1e-3, 1e-1}) {
+    for (double offset : {0.0, 1e-9, 1e-3, 0.3}) {
+      for (double shift : {0.0, 0.4, 1.2, 3.0}) {  // overlapping, partly, barely not, far apart
+        for (int k = 0; k < 10; ++k) {
+          const NearParallel g = near_parallel(rng, angle, offset, shift);
+          ASSERT_NO_FATAL_FAILURE(expect_closest_pair(
+              g.a0, g.a1, g.b0, g.b1, describe("angle ", angle, " offset ", offset, " shift ", shift, " case ", k)));
+        }
+      }
+    }
+  }
+}
+
+TEST(SegmentDistance, MatchesDenseMinimisationOnCrossingAndTouchingSegments) {
+  std::mt19937 rng(203);
+  std::uniform_real_distribution<double> unit01(0.0, 1.0);
+  for (int k = 0; k < 300; ++k) {
+    // Two segments through a common point x at parameters s0, t0, then B lifted off by `gap`
+    // along the common normal: crossing (gap 0), nearly crossing, or touching at an end.
+    const Vector3 x = random_vector(rng), da = random_unit(rng), db = random_unit(rng);
+    const double s0 = k % 3 == 0 ? 0.0 : unit01(rng), t0 = k % 3 == 1 ? 1.0 : unit01(rng);
+    const double gap = k % 4 == 0 ? 0.0 : k % 4 == 1 ? 1e-12 : 1e-4;
+    const Vector3 lift = gap * da.cross(db).normalized();
+    const double la = 0.2 + unit01(rng), lb = 0.2 + unit01(rng);
+    const Vector3 a0 = x - s0 * la * da, b0 = x - t0 * lb * db + lift;
+    ASSERT_NO_FATAL_FAILURE(expect_closest_pair(a0, a0 + la * da, b0, b0 + lb * db, describe("case ", k)));
+  }
+}
+
+TEST(SegmentDistance, DegenerateSegmentsArePointsAtParameterOneHalf) {
+  std::mt19937 rng(204);
+  for (int k = 0; k < 100; ++k) {
+    const Vector3 p = random_vector(rng), q = random_vector(rng), b0 = random_vector(rng), b1 = random_vector(rng);
+    ASSERT_NO_FATAL_FAILURE(expect_closest_pair(p, p, b0, b1, describe("A a point, case ", k)));
+    ASSERT_NO_FATAL_FAILURE(expect_closest_pair(b0, b1, p, p, describe("B a point, case ", k)));
+    ASSERT_NO_FATAL_FAILURE(expect_closest_pair(p, p, q, q, describe("both points, case ", k)));
+    EXPECT_EQ(segment_distance(p, p, b0, b1).s, 0.5);
+    EXPECT_EQ(segment_distance(b0, b1, p, p).t, 0.5);
+    const SegmentDistance both = segment_distance(p, p, q, q);
+    EXPECT_EQ(both.s, 0.5);
+    EXPECT_EQ(both.t, 0.5);
+    EXPECT_NEAR(both.distance, (p - q).norm(), 1e-15);
+    // A segment shorter than the rounding of the coordinates is a point too.
+    const Vector3 p_eps = p + Vector3(std::numeric_limits<double>::epsilon(), 0.0, 0.0);
+    EXPECT_EQ(segment_distance(p, p_eps, b0, b1).s, 0.5);
+  }
+}
+
+TEST(SegmentDistance, ParallelOverlapGivesTheMiddleOfTheOverlapForBothSegments) {
+  // A = [0, 2] on x, B = [1, 4] on x lifted by 0.5 in y: the overlap is x ∈ [1, 2], its middle
+  // x = 1.5: s = 0.75, t = 1/6, whichever segment comes first and however it is oriented.
+  const Vector3 a0(0, 0, 0), a1(2, 0, 0), b0(1, 0.5, 0), b1(4, 0.5, 0);
+  const SegmentDistance r = segment_distance(a0, a1, b0, b1);
+  EXPECT_NEAR(r.s, 0.75, 1e-15);
+  EXPECT_NEAR(r.t, 1.0 / 6.0, 1e-15);
+  EXPECT_NEAR(r.distance, 0.5, 1e-15);
+  const SegmentDistance swapped = segment_distance(b1, b0, a0, a1);
+  EXPECT_NEAR(swapped.s, 5.0 / 6.0, 1e-15);
+  EXPECT_NEAR(swapped.t, 0.75, 1e-15);
+  // Sliding B along x moves the pair continuously; past the end it meets the endpoint pair.
+  // B is longer than A, so at most one end of the overlap moves with B: its middle moves at most
+  // half as fast as B, s at most a quarter as fast (|d_a| = 2); apart, s stays at A's nearer end.
+  constexpr double kShiftStep = 0.01;
+  double previous_s = segment_distance(a0, a1, b0 - Vector3(3.5, 0, 0), b1 - Vector3(3.5, 0, 0)).s;
+  for (int i = 1; i <= 450; ++i) {
+    const Vector3 dx(-3.5 + i * kShiftStep, 0, 0);
+    const SegmentDistance g = segment_distance(a0, a1, b0 + dx, b1 + dx);
+    EXPECT_LE(std::abs(g.s - previous_s), kShiftStep / 4.0 + 1e-12) << "shift " << dx.x();
+    previous_s = g.s;
+  }
+  // No overlap: the nearer endpoints.
+  const SegmentDistance apart = segment_distance(a0, a1, Vector3(3, 0.5, 0), Vector3(4, 0.5, 0));
+  EXPECT_EQ(apart.s, 1.0);
+  EXPECT_EQ(apart.t, 0.0);
+}
+
+TEST(SegmentDistance, ZeroDistanceHasZeroDirectionAndGradient) {
+  // Crossing at their midpoints, exactly representable.
+  const SegmentDistance r = segment_distance(Vector3(-1, 0, 0), Vector3(1, 0, 0), Vector3(0, -1, 0), Vector3(0, 1, 0));
+  EXPECT_EQ(r.distance, 0.0);
+  EXPECT_EQ(r.s, 0.5);
+  EXPECT_EQ(r.t, 0.5);
+  EXPECT_TRUE(r.n.isZero(0.0));
+  EXPECT_TRUE(r.gradient().isZero(0.0));
+}
+
+// Central differences of the distance with h = 1e-6 on coordinates ≤ 1, away from the non-unique
+// cases (distance ≥ 0.05, sin θ ≥ 0.1, lengths ≥ 0.1, so |f'''| ≲ 1/distance² ≤ 400): truncation
+// ≲ h²/6·400 ≈ 7e-11, rounding ≈ eps/h ≈ 2e-10; measured ≤ 2.5e-10. 1e-8 leaves margin.
+constexpr double kGradientStep = 1e-6;
+constexpr double kGradientTol = 1e-8;
+
+TEST(SegmentDistance, GradientMatchesCentralDifferencesAwayFromNonUniqueCases) {
+  std::mt19937 rng(205);
+  int interior = 0, edge = 0, corner = 0;
+  for (int k = 0; interior + edge + corner < 500; ++k) {
+    ASSERT_LT(k, 5000);
+    std::array<Vector3, 4> x = {random_vector(rng), random_vector(rng), random_vector(rng), random_vector(rng)};
+    const Vector3 d_a = x[1] - x[0], d_b = x[3] - x[2];
+    const SegmentDistance r = segment_distance(x[0], x[1], x[2], x[3]);
+    if (r.distance < 0.05 || d_a.norm() < 0.1 || d_b.norm() < 0.1 || d_a.cross(d_b).norm() < 0.1 * d_a.norm() * d_b.norm())
+      continue;
+    const int clamped = (r.s == 0.0 || r.s == 1.0) + (r.t == 0.0 || r.t == 1.0);
+    (clamped == 0 ? interior : clamped == 1 ? edge : corner) += 1;
+    const Eigen::Matrix<double, 3, 4> g = r.gradient();
+    for (int e = 0; e < 4; ++e)
+      for (int c = 0; c < 3; ++c) {
+        std::array<Vector3, 4> xp = x, xm = x;
+        xp[e][c] += kGradientStep;
+        xm[e][c] -= kGradientStep;
+        const double fd = (segment_distance(xp[0], xp[1], xp[2], xp[3]).distance -
+                           segment_distance(xm[0], xm[1], xm[2], xm[3]).distance) /
+                          (2 * kGradientStep);
+        ASSERT_NEAR(g(c, e), fd, kGradientTol) << "endpoint " << e << " coordinate " << c << " case " << k;
+      }
+  }
+  // Each kind of closest pair is exercised: both inside, one on an end, two ends.
+  EXPECT_GT(interior, 20);
+  EXPECT_GT(edge, 20);
+  EXPECT_GT(corner, 20);
 }
 
 }  // namespace
