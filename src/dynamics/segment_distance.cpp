@@ -10,7 +10,7 @@ namespace {
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 // A cross product or a squared length below the rounding of its own terms is zero: parallel
 // when |d_a × d_b|² ≤ (8 eps)² |d_a|² |d_b|² (sin θ ≤ 8 eps), a point when
-// |d|² ≤ (8 eps)² (|d_a|² + |d_b|² + |a0 − b0|²). Either rule then moves the closest pair by at
+// |d|² ≤ (8 eps)² (|d_a|² + |d_b|² + |a0 − b0|²). Either rule then changes the distance by at
 // most ~8 eps times the segments' extent, the rounding of the inputs themselves.
 constexpr double kRoundingSq = 64.0 * kEps * kEps;
 
