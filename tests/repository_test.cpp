@@ -70,3 +70,26 @@ TEST(Repository, NoFilePointsOutsideTheRepository) {
 }
 
 }  // namespace
+
+#include "problem/case_reader.hpp"
+
+namespace {
+
+// README's key reference is `motopt keys`, generated from the case schema's declarations: a key
+// added, renamed or re-documented in the code changes it, and this test says where.
+TEST(Repository, ReadmeKeyReferenceIsTheCaseSchemas) {
+  std::ifstream in(std::string(MOTOPT_SOURCE_DIR) + "/README.md");
+  const std::string readme((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string begin = "<!-- motopt keys: begin -->\n", end = "<!-- motopt keys: end -->";
+  const size_t b = readme.find(begin), e = readme.find(end);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  const std::string in_readme = readme.substr(b + begin.size(), e - b - begin.size());
+  EXPECT_EQ(in_readme, motopt::problem::key_reference_markdown())
+      << "README.md's key reference differs from the schema: replace it with `motopt keys`";
+  // The keys an earlier README left undocumented are in it.
+  for (const char* key : {"`contact.enabled`", "`solver.acceptable_tol`", "`solver.dense_check_rate`"})
+    EXPECT_NE(in_readme.find(key), std::string::npos) << key;
+}
+
+}  // namespace

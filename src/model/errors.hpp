@@ -36,6 +36,12 @@ class InputError : public std::runtime_error {
   int line_ = 0;
 };
 
+/// A file that is not well-formed TOML (its own FILE:LINE:COLUMN first in what()).
+class TomlSyntaxError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 /// The root link asked of a robot is not one of its links (the case's robot.support_link).
 class UnknownRootLink : public InputError {
  public:

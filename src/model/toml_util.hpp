@@ -30,9 +30,9 @@ inline InputError key_error(const std::string& file, const toml::node* node, con
 }
 
 /// A toml++ syntax error in `path` as InputError "PATH:LINE:COL: TOML syntax error: message".
-inline InputError syntax_error(const std::string& path, const toml::parse_error& e) {
+inline TomlSyntaxError syntax_error(const std::string& path, const toml::parse_error& e) {
   const auto& b = e.source().begin;
-  return InputError(path, static_cast<int>(b.line), "", "TOML syntax error: " + std::string(e.description()),
+  return TomlSyntaxError(path, static_cast<int>(b.line), "", "TOML syntax error: " + std::string(e.description()),
                     static_cast<int>(b.column));
 }
 

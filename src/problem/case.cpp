@@ -340,9 +340,13 @@ std::string key_reference_markdown() {
   std::string out = "| key | type | default | range | unit | meaning |\n|---|---|---|---|---|---|\n";
   for (const KeyDoc& k : case_keys()) {
     if (k.type == "table") continue;  // sections: their keys follow
-    auto cell = [](const std::string& s) { return s.empty() ? std::string("—") : s; };
-    out += "| `" + k.key + "` | " + k.type + " | " + (k.default_text.empty() ? "required" : k.default_text) + " | " +
-           cell(k.range) + " | " + cell(k.unit) + " | " + k.doc + " |\n";
+    auto cell = [](const std::string& s) {
+      std::string out;
+      for (char ch : s) out += ch == '|' ? std::string("\\|") : std::string(1, ch);  // a '|' would end the cell
+      return out.empty() ? std::string("—") : out;
+    };
+    out += "| `" + k.key + "` | " + k.type + " | " + (k.default_text.empty() ? "required" : cell(k.default_text)) + " | " +
+           cell(k.range) + " | " + cell(k.unit) + " | " + cell(k.doc) + " |\n";
   }
   return out;
 }

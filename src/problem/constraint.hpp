@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "problem/criterion.hpp"
 #include "problem/instant.hpp"
 
 namespace motopt::problem {
@@ -29,6 +30,9 @@ struct Row {
   // the union `live2` of the spline parameters live at either (set by the problem).
   int instant2 = -1;
   std::vector<int> live2 = {};
+  // A row that sums shares over the instants, such as an energy budget: its family's
+  // integral_term gives its value and derivatives (instant is then −1; it touches every parameter).
+  bool integral = false;
 };
 
 /// Joint ranges imposed by families (rad): they bound the spline's end parameters and clamp the
@@ -43,17 +47,21 @@ class ConstraintFamily {
   virtual Curvature curvature() const = 0;
   /// Rows at a path instant: every constraint instant, and every sample of the dense check.
   /// `at_end`: s = 0 or 1, where the variable bounds already hold joint values and q̇ = 0.
-  virtual void path_rows(int instant, bool at_end, std::vector<Row>& rows) const {}
+  virtual void path_rows(int /*instant*/, bool /*at_end*/, std::vector<Row>& /*rows*/) const {}
   /// The instants (s = t/tf) of the family's point rows.
-  virtual void point_instants(std::vector<double>& s) const {}
+  virtual void point_instants(std::vector<double>& /*s*/) const {}
   /// Rows at the family's own instants, checked there only.
-  virtual void point_rows(const InstantOf& instant_of, std::vector<Row>& rows) const {}
+  virtual void point_rows(const InstantOf& /*instant_of*/, std::vector<Row>& /*rows*/) const {}
   virtual double value(const Row& r, const InstantState& st) const = 0;
   /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd (zeroed here).
   virtual void gradient(const Row& r, InstantState& st, RowScratch& s, double* cq, double* cqd, double* cqdd) const = 0;
   /// kDynamics rows: multiplier l times the row's y, z and curvatures, added into w.
-  virtual void add_dynamics_weights(const Row& r, const InstantState& st, double l, DynamicsWeights& w) const {}
-  virtual void restrict_joints(JointRanges& ranges) const {}
+  virtual void add_dynamics_weights(const Row& /*r*/, const InstantState& /*st*/, double /*l*/, DynamicsWeights& /*w*/) const {}
+  virtual void restrict_joints(JointRanges& /*ranges*/) const {}
+  /// Rows that are sums over instants (Row::integral): added once to the layout, with their value
+  /// and derivatives those of a criterion-shaped term.
+  virtual void integral_rows(std::vector<Row>& /*rows*/) const {}
+  virtual const Criterion* integral_term(const Row& /*r*/) const { return nullptr; }
 };
 
 /// A family as a case gives it: its keys, parsed and validated, independent of the robot.

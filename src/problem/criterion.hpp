@@ -35,12 +35,12 @@ class Criterion {
   /// scale · ∂c_i/∂tf at a fixed state.
   virtual double share_tf_partial(const InstantInfo& i, const InstantState& st, double tf, double scale) const = 0;
   /// kDynamics: scale times c_i's y, z and curvatures, added into w.
-  virtual void add_dynamics_weights(const InstantInfo& i, const InstantState& st, double tf, double scale,
-                                    DynamicsWeights& w) const {}
+  virtual void add_dynamics_weights(const InstantInfo& /*i*/, const InstantState& /*st*/, double /*tf*/, double /*scale*/,
+                                    DynamicsWeights& /*w*/) const {}
   /// C_tf and its first two derivatives.
-  virtual double tf_term(double tf) const { return 0.0; }
-  virtual double tf_term_derivative(double tf) const { return 0.0; }
-  virtual double tf_term_curvature(double tf) const { return 0.0; }
+  virtual double tf_term(double /*tf*/) const { return 0.0; }
+  virtual double tf_term_derivative(double /*tf*/) const { return 0.0; }
+  virtual double tf_term_curvature(double /*tf*/) const { return 0.0; }
 };
 
 class CriterionSpec {
@@ -49,7 +49,7 @@ class CriterionSpec {
   /// The criterion on a robot; InputError naming the key for an unknown link or missing data.
   virtual std::unique_ptr<Criterion> bind(const ProblemContext& ctx, const InstantOf& instant_of) const = 0;
   /// Instants it needs, known before binding (the instant list is built from them).
-  virtual void point_instants(std::vector<double>& s) const {}
+  virtual void point_instants(std::vector<double>& /*s*/) const {}
 };
 
 /// A registered criterion: criterion.type = name. `read` declares its keys under [criterion].

@@ -95,6 +95,7 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   hess_states_.assign(threads_, InstantState(model_));
   for (InstantState& st : hess_states_) st.data.keep_body_inertias = true;  // for rnea_derivatives_update
   hess_sA_.resize(3 * nq, nq * 4);
+  integral_grad_.resize(n_);
   build_instants();
   criterion_ = c.criterion->bind(ctx_, [this](double s) { return instant_at(s); });
   build_rows();
@@ -152,6 +153,7 @@ void MotionProblem::build_rows() {
     const size_t first = rows_.size();
     for (int inst : constraint_instant_) families_[f]->path_rows(inst, at_end(inst), rows_);
     families_[f]->point_rows(instant_of, rows_);
+    families_[f]->integral_rows(rows_);
     for (size_t r = first; r < rows_.size(); ++r) rows_[r].family = static_cast<int>(f);
   }
   for (Row& r : rows_) {
@@ -164,13 +166,22 @@ void MotionProblem::build_rows() {
   }
   rows_at_instant_.assign(instants_.size(), {});
   for (size_t r = 0; r < rows_.size(); ++r) {
+    if (rows_[r].integral) {  // at every instant where its term has a share
+      rows_[r].joints = all_joints_;
+      const Criterion& term = *integral_term(rows_[r]);
+      for (size_t i = 0; i < instants_.size(); ++i)
+        if (term.has_share(info(static_cast<int>(i)))) rows_at_instant_[i].push_back(static_cast<int>(r));
+      continue;
+    }
     rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
     if (rows_[r].instant2 >= 0) rows_at_instant_[rows_[r].instant2].push_back(static_cast<int>(r));
   }
   nnz_ = 0;
   for (Row& r : rows_) {
     r.jac_begin = nnz_;
-    const int live = r.instant2 < 0 ? instants_[r.instant].w.count : static_cast<int>(r.live2.size());
+    const int live = r.integral        ? spline_.num_params()
+                     : r.instant2 < 0 ? instants_[r.instant].w.count
+                                      : static_cast<int>(r.live2.size());
     nnz_ += static_cast<int>(r.joints.size()) * live + (r.tf_dependent && c_.tf_free ? 1 : 0);
   }
 }
@@ -217,8 +228,14 @@ void MotionProblem::jacobian_structure(int* rows, int* cols) const {
   const int np = spline_.num_params();
   for (size_t i = 0; i < rows_.size(); ++i) {
     const Row& r = rows_[i];
-    const auto& w = instants_[r.instant].w;
     int e = r.jac_begin;
+    if (r.integral) {  // every parameter
+      for (int j : r.joints)
+        for (int l = 0; l < np; ++l) rows[e] = static_cast<int>(i), cols[e++] = j * np + l;
+      if (r.tf_dependent && c_.tf_free) rows[e] = static_cast<int>(i), cols[e++] = n_ - 1;
+      continue;
+    }
+    const auto& w = instants_[r.instant].w;
     for (int j : r.joints) {
       if (r.instant2 >= 0) {
         for (int l : r.live2) rows[e] = static_cast<int>(i), cols[e++] = j * np + l;
@@ -319,6 +336,11 @@ void MotionProblem::constraints(const double* x, double* g) {
   Stopwatch sw(eval_seconds_);
   for (size_t i = 0; i < rows_.size(); ++i) {
     const Row& r = rows_[i];
+    if (r.integral) {
+      const Criterion& term = *integral_term(r);
+      g[i] = term.value(instants_, quad_weight_, tf(x)) + term.tf_term(tf(x));
+      continue;
+    }
     g[i] = row_value(r, instants_[r.instant]);
     if (r.instant2 >= 0) g[i] -= row_value(r, instants_[r.instant2]);
   }
@@ -331,6 +353,10 @@ void MotionProblem::jacobian(const double* x, double* values) {
   Scratch& s = scratch_[0];
   const Eigen::VectorXd &cq = s.cq, &cqd = s.cqd, &cqdd = s.cqdd;
   for (const Row& r : rows_) {
+    if (r.integral) {
+      integral_row_gradient(r, tf_now, s, values + r.jac_begin);
+      continue;
+    }
     InstantState& st = instants_[r.instant];
     row_gradient(r, st, s, s.cq.data(), s.cqd.data(), s.cqdd.data());
     int e = r.jac_begin;
@@ -354,6 +380,34 @@ void MotionProblem::jacobian(const double* x, double* values) {
   }
 }
 
+const Criterion* MotionProblem::integral_term(const Row& r) const { return families_[r.family]->integral_term(r); }
+
+void MotionProblem::integral_row_gradient(const Row& r, double tf_now, Scratch& s, double* values) {
+  const int np = spline_.num_params(), nq = model_.nq;
+  const Criterion& term = *integral_term(r);
+  Eigen::VectorXd& grad = integral_grad_;  // ∂row/∂x, n entries
+  grad.setZero(n_);
+  for (size_t i = 0; i < instants_.size(); ++i) {
+    const InstantInfo at = info(static_cast<int>(i));
+    if (!term.has_share(at)) continue;
+    const InstantState& st = instants_[i];
+    s.g.setZero();
+    term.add_share_gradient(at, st, tf_now, 1.0, s.rows, s.g.data());
+    for (int j = 0; j < nq; ++j)  // through the spline weights (eq. 10)
+      for (int l = 0; l < st.w.count; ++l)
+        grad[j * np + st.w.index[l]] += s.g[j] * st.w.w[l] + s.g[nq + j] * st.w.dw[l] / tf_now +
+                                        s.g[2 * nq + j] * st.w.ddw[l] / (tf_now * tf_now);
+    if (c_.tf_free)
+      grad[n_ - 1] += term.share_tf_partial(at, st, tf_now, 1.0) -
+                      (s.g.segment(nq, nq).dot(st.qd) + 2.0 * s.g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
+  }
+  if (c_.tf_free) grad[n_ - 1] += term.tf_term_derivative(tf_now);
+  int e = 0;
+  for (int j : r.joints)
+    for (int l = 0; l < np; ++l) values[e++] = grad[j * np + l];
+  if (r.tf_dependent && c_.tf_free) values[e++] = grad[n_ - 1];
+}
+
 void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_now, double sigma,
                                            const double* lambda, Scratch& s, double* out) const {
   const int nq = model_.nq;
@@ -361,7 +415,10 @@ void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_no
   g.setZero();
   if (sigma != 0.0 && criterion_->has_share(info(i))) criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
   if (!lambda) return;  // the objective alone
-  for_each_row_at(i, lambda, [&](const Row& row, double l) { add_row_state_gradient(row, st, l, s, out); });
+  for_each_row_at(i, lambda, [&](const Row& row, double l) {
+    if (row.integral) integral_term(row)->add_share_gradient(info(i), st, tf_now, l, s.rows, out);
+    else add_row_state_gradient(row, st, l, s, out);
+  });
 }
 
 void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s,
@@ -390,6 +447,10 @@ void MotionProblem::add_instant_lagrangian_gradient(int i, InstantState& st, dou
     // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf, and the objective's factor tf.
     out[n_ - 1] -= (g.segment(nq, nq).dot(st.qd) + 2.0 * g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
     if (sigma != 0.0 && criterion_->has_share(info(i))) out[n_ - 1] += criterion_->share_tf_partial(info(i), st, tf_now, sigma);
+    if (lambda)
+      for_each_row_at(i, lambda, [&](const Row& row, double l) {
+        if (row.integral) out[n_ - 1] += integral_term(row)->share_tf_partial(info(i), st, tf_now, l);
+      });
   }
 }
 
@@ -403,6 +464,11 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
     criterion_->add_dynamics_weights(info(i), st, tf_now, sigma, out);
   if (!lambda) return;
   for_each_row_at(i, lambda, [&](const Row& row, double l) {
+    if (row.integral) {
+      const Criterion& term = *integral_term(row);
+      if (term.curvature() == Curvature::kDynamics) term.add_dynamics_weights(info(i), st, tf_now, l, out);
+      return;
+    }
     const ConstraintFamily& f = *families_[row.family];
     if (f.curvature() == Curvature::kDynamics) f.add_dynamics_weights(row, st, l, out);
   });
@@ -422,6 +488,11 @@ void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_no
   if (!lambda) return;
   for_each_row_at(i, lambda, [&](const Row& row, double l) {
     // kDynamics rows are in dw (their explicit q̇ terms are constant); kNone rows have constant gradients.
+    if (row.integral) {
+      const Criterion& term = *integral_term(row);
+      if (term.curvature() == Curvature::kState) term.add_share_gradient(info(i), st, tf_now, l, s.rows, out);
+      return;
+    }
     if (families_[row.family]->curvature() == Curvature::kState) add_row_state_gradient(row, st, l, s, out);
   });
 }
@@ -544,6 +615,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     }
     col /= h;
     col[n_ - 1] += sigma * criterion_->tf_term_curvature(tf0);
+    for (size_t r = 0; r < rows_.size(); ++r)
+      if (rows_[r].integral && lambda[r] != 0.0) col[n_ - 1] += lambda[r] * integral_term(rows_[r])->tf_term_curvature(tf0);
     H.row(n_ - 1) = col.transpose();
     H.col(n_ - 1) = col;
   }

@@ -122,6 +122,10 @@ class MotionProblem {
   /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd (zeroed first).
   void row_gradient(const Row& r, InstantState& st, Scratch& s, double* cq, double* cqd, double* cqdd) const;
   InstantInfo info(int i) const { return {i, quad_weight_[i]}; }
+  const Criterion* integral_term(const Row& r) const;
+  /// An integral row's Jacobian entries (every parameter, then tf) into values.
+  void integral_row_gradient(const Row& r, double tf, Scratch& s, double* values);
+  Eigen::VectorXd integral_grad_;        // integral_row_gradient's ∂row/∂x, n entries
 
   const Case& c_;
   const Model& model_;

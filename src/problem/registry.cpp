@@ -2,6 +2,7 @@
 #include "problem/constraint.hpp"
 #include "problem/constraints/actuator.hpp"
 #include "problem/constraints/contact.hpp"
+#include "problem/constraints/energy_budget.hpp"
 #include "problem/constraints/fixed_joints.hpp"
 #include "problem/constraints/half_space.hpp"
 #include "problem/constraints/joint_limits.hpp"
@@ -24,6 +25,7 @@ const std::vector<ConstraintEntry>& constraint_registry() {
       {"half_space", "m", &HalfSpacesSpec::read},
       {"orientation", "sin of the angle error", &OrientationsSpec::read},
       {"fixed_joints", "rad", &FixedJointsSpec::read},
+      {"energy_budget", "J", &EnergyBudgetSpec::read},
   };
   return families;
 }

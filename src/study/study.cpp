@@ -203,9 +203,10 @@ Study load_study(const std::string& path) {
       throw InputError(at + ": names the study file itself (a study's base is a case file)");
     try {
       base = tu::parse_file(base_file);
+    } catch (const TomlSyntaxError&) {
+      throw;  // its own FILE:LINE:COL first
     } catch (const InputError& e) {
-      // Unreadable or empty; its syntax errors keep their own FILE:LINE:COL first.
-      if (e.file() == base_file && e.problem().rfind("TOML syntax error", 0) == 0) throw;
+      // Unreadable or empty.
       throw InputError(at + ": " + e.what());
     }
     if (!base.contains("robot") && (base.contains("base") || base.contains("grid")))

@@ -51,7 +51,7 @@ std::shared_ptr<const ConstraintSpec> HalfSpacesSpec::read(CaseReader&, CaseRead
                    [&](CaseReader& e) {
                      HalfSpaceSpec h;
                      h.link = e.string("link", "the link");
-                     h.normal = e.vector3("normal", Range::magnitude(std::numeric_limits<double>::max()), "",
+                     h.normal = e.vector3("normal", Range{}, "",
                                           "the plane's outward normal (normalized): normal · p ≤ normal · point");
                      h.point = e.vector3("point", Range::magnitude(kMaxLength), "m", "a point of the plane, world frame");
                      const double norm = h.normal.stableNorm();  // no overflow for huge components
