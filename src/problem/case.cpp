@@ -179,6 +179,7 @@ Case parse_case(const toml::table& doc, const std::string& file, const std::stri
   c.file = file;
   CaseReader r(doc, file);
   read_case(r, c, base_dir);
+  r.prune_empty_sections();
   c.resolved = r.resolved();
   return c;
 }

@@ -1,5 +1,6 @@
 #include "problem/case_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "model/toml_util.hpp"
@@ -74,8 +75,12 @@ CaseReader CaseReader::section(const std::string& name, const std::string& doc) 
     r.table_ = n->as_table();
     if (!r.table_) throw error(name, "expected a table");
   }
+  r.path_.push_back(name);
   if (!shared_->documenting) {
-    if (!out_->contains(name)) out_->insert(name, toml::table{});
+    if (!out_->contains(name)) {
+      out_->insert(name, toml::table{});
+      shared_->sections.push_back(r.path_);
+    }
     r.out_ = out_->get_as<toml::table>(name);
   }
   return r;
@@ -322,6 +327,18 @@ std::map<std::string, std::string> CaseReader::text_map(
 void CaseReader::informative_string(const std::string& key, const std::string& doc) {
   declare(key, "string", "none", "", "", doc);
   if (const toml::node* n = node(key); n && !n->as_string()) throw error(key, "expected a string");
+}
+
+void CaseReader::prune_empty_sections() {
+  // Deepest first: a section left empty by pruning its own empty sections goes too.
+  std::vector<std::vector<std::string>> paths = shared_->sections;
+  std::sort(paths.begin(), paths.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  for (const auto& path : paths) {
+    toml::table* parent = &shared_->resolved;
+    for (size_t i = 0; i + 1 < path.size() && parent; ++i) parent = parent->get_as<toml::table>(path[i]);
+    if (!parent) continue;
+    if (const toml::table* t = parent->get_as<toml::table>(path.back()); t && t->empty()) parent->erase(path.back());
+  }
 }
 
 void CaseReader::check_unknown_keys() const {

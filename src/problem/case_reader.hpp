@@ -109,6 +109,9 @@ class CaseReader {
 
   /// Keys of the file no declaration read: the first one is an error listing what its table allows.
   void check_unknown_keys() const;
+  /// Drops sections of the resolved table in which nothing was written (a family whose keys are all
+  /// absent optional ones), so that adding such a family leaves every existing case's hash as it was.
+  void prune_empty_sections();
   /// The resolved table (every declared key with its value or default).
   const toml::table& resolved() const { return *out_; }
   /// Every declaration so far, in order (documenting mode: the key reference).
@@ -122,6 +125,7 @@ class CaseReader {
     std::set<std::string> documented;   // keys already in docs (array elements document once)
     std::set<std::string> declared;     // PREFIX.KEY as read, with indices
     std::set<std::string> open_tables;  // tables whose keys are free (maps)
+    std::vector<std::vector<std::string>> sections;  // paths of the sections made in the resolved table
     toml::table resolved;
   };
   CaseReader() = default;
@@ -138,6 +142,7 @@ class CaseReader {
   const toml::table* table_ = nullptr;
   toml::table* out_ = nullptr;
   std::string prefix_, doc_prefix_;
+  std::vector<std::string> path_;  // this reader's section path in the resolved table
   int element_index_ = 0;
 };
 
