@@ -501,7 +501,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = threads_;  // hess_states_ and scratch_ hold one element per thread
   ensure(x, true);
-  Stopwatch sw(eval_seconds_);
+  Stopwatch sw(eval_seconds_), sw_hessian(hess_seconds_);
+  ++hess_count_;
   const double tf0 = tf(x);
   // h = √ε·max(1, |v|): forward-difference error O(h·|∇³L|).
   constexpr double kRelStep = 1.4901161193847656e-08;

@@ -97,6 +97,9 @@ class MotionProblem {
 
   /// Seconds spent in evaluations (objective, constraints and their derivatives) since construction.
   double evaluation_seconds() const { return eval_seconds_; }
+  /// Of which in lagrangian_hessian, and its number of calls.
+  double hessian_seconds() const { return hess_seconds_; }
+  int hessian_count() const { return hess_count_; }
   int evaluation_count() const { return eval_count_; }
 
   const Model& model() const { return model_; }
@@ -197,8 +200,8 @@ class MotionProblem {
   /// weights, and the tf entry).
   void add_instant_lagrangian_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                                        Scratch& s, double* out) const;
-  double eval_seconds_ = 0.0;
-  int eval_count_ = 0;
+  double eval_seconds_ = 0.0, hess_seconds_ = 0.0;
+  int eval_count_ = 0, hess_count_ = 0;
 };
 
 }  // namespace motopt::problem

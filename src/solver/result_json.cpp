@@ -32,6 +32,7 @@ nlohmann::ordered_json result_to_json(const SolveResult& r, const Model& model, 
   }
   j["violation"] = {{"at_instants", worst_i}, {"dense", worst_d}, {"at_instants_by_family", vi}, {"dense_by_family", vd}};
   j["time"] = {{"total", r.time_total}, {"ipopt", r.time_ipopt}, {"evaluations", r.time_evaluations},
+               {"hessian", r.time_hessian}, {"hessian_calls", r.hessian_evaluations},
                {"evaluation_calls", r.evaluations}};
   j["joints"] = model.joint_names;
   j["x"] = r.x;
@@ -68,6 +69,8 @@ SolveResult result_from_json(const nlohmann::json& j) {
     r.time_total = j.at("time").at("total").get<double>();
     r.time_ipopt = j.at("time").at("ipopt").get<double>();
     r.time_evaluations = j.at("time").at("evaluations").get<double>();
+    r.time_hessian = j.at("time").value("hessian", 0.0);  // absent in results of earlier versions
+    r.hessian_evaluations = j.at("time").value("hessian_calls", 0);
     r.evaluations = j.at("time").at("evaluation_calls").get<int>();
     r.x = j.at("x").get<std::vector<double>>();
     if (j.contains("multipliers")) {

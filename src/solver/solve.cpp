@@ -162,6 +162,8 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   result.optimal = status == Ipopt::Solve_Succeeded;
 
   result.time_evaluations = problem.evaluation_seconds();
+  result.time_hessian = problem.hessian_seconds();
+  result.hessian_evaluations = problem.hessian_count();
   result.evaluations = problem.evaluation_count();
   result.time_total = steady_seconds() - t0;
   result.time_ipopt = result.time_total - result.time_evaluations;

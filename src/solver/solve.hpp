@@ -51,6 +51,8 @@ struct SolveResult {
   std::vector<double> x, z_L, z_U, lambda;
   problem::Violations violations;
   double time_total = 0, time_ipopt = 0, time_evaluations = 0;  // wall-clock s
+  double time_hessian = 0;   // of time_evaluations, in the Lagrangian Hessian (result.json only)
+  int hessian_evaluations = 0;
   int evaluations = 0;
   std::vector<IterationLog> log;
 };
