@@ -29,8 +29,10 @@ std::string list_text(const std::vector<double>& v) {
 }
 }  // namespace
 
-CaseReader::CaseReader(const toml::table& doc, const std::string& file) : shared_(std::make_shared<Shared>()) {
+CaseReader::CaseReader(const toml::table& doc, const std::string& file, const std::string& base_dir)
+    : shared_(std::make_shared<Shared>()) {
   shared_->file = file;
+  shared_->base_dir = base_dir;
   table_ = &doc;
   out_ = &shared_->resolved;
 }
@@ -280,6 +282,31 @@ Vector3 CaseReader::vector3(const std::string& key, const Vector3& fallback, con
 Vector3 CaseReader::vector3(const std::string& key, const Range& each, const std::string& unit, const std::string& doc) {
   const auto v = numbers(key, 3, each, unit, doc);
   return {v[0], v[1], v[2]};
+}
+
+std::optional<std::vector<std::vector<std::string>>> CaseReader::optional_string_lists(const std::string& key,
+                                                                                         size_t size,
+                                                                                         const std::string& doc) {
+  declare(key, "list of lists of " + std::to_string(size) + " strings", "none", "", "", doc);
+  const toml::node* n = node(key);
+  if (!n) return std::nullopt;
+  const toml::array* a = n->as_array();
+  const std::string shape = "expected a list of lists of " + std::to_string(size) + " strings";
+  if (!a) throw error(key, shape);
+  std::vector<std::vector<std::string>> out;
+  toml::array resolved;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const toml::array* e = (*a)[i].as_array();
+    if (!e || e->size() != size || !std::all_of(e->begin(), e->end(), [](const toml::node& s) { return s.is_string(); }))
+      throw tu::key_error(shared_->file, &(*a)[i], prefix_ + key + "[" + std::to_string(i) + "]", shape);
+    std::vector<std::string> v;
+    toml::array r;
+    for (const toml::node& s : *e) v.push_back(s.as_string()->get()), r.push_back(v.back());
+    out.push_back(std::move(v));
+    resolved.push_back(std::move(r));
+  }
+  write(key, std::move(resolved));
+  return out;
 }
 
 std::map<std::string, double> CaseReader::number_map(const std::string& key, const Range& each, const std::string& unit,

@@ -45,13 +45,15 @@ struct KeyDoc {
 
 class CaseReader {
  public:
-  /// Reads `doc`; `file` names it in errors.
-  CaseReader(const toml::table& doc, const std::string& file);
+  /// Reads `doc`; `file` names it in errors; relative paths it gives resolve against `base_dir`.
+  CaseReader(const toml::table& doc, const std::string& file, const std::string& base_dir = "");
   /// No table: every declaration returns its default (required keys a neutral value) and records its doc.
   static CaseReader documenting();
 
   bool is_documenting() const { return shared_->documenting; }
   const std::string& file() const { return shared_->file; }
+  /// The directory relative paths of the file resolve against ("" = the working directory).
+  const std::string& base_dir() const { return shared_->base_dir; }
   /// This reader's table in the file (null when absent or documenting).
   const toml::table* table() const { return table_; }
   /// Dotted prefix of this reader's keys ("constraints.joint_limits.").
@@ -91,6 +93,10 @@ class CaseReader {
   Vector3 vector3(const std::string& key, const Vector3& fallback, const Range& each, const std::string& unit,
                   const std::string& doc);
   Vector3 vector3(const std::string& key, const Range& each, const std::string& unit, const std::string& doc);
+  /// A list of lists of `size` strings ([["a", "b"], …]) when given (not written to the resolved
+  /// table otherwise, nor when documenting).
+  std::optional<std::vector<std::vector<std::string>>> optional_string_lists(const std::string& key, size_t size,
+                                                                             const std::string& doc);
   /// A table NAME = number (e.g. joint → degrees), each value in `each`.
   std::map<std::string, double> number_map(const std::string& key, const Range& each, const std::string& unit,
                                            const std::string& doc);
@@ -120,6 +126,7 @@ class CaseReader {
  private:
   struct Shared {
     std::string file;
+    std::string base_dir;
     bool documenting = false;
     std::vector<KeyDoc> docs;
     std::set<std::string> documented;   // keys already in docs (array elements document once)
