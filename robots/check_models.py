@@ -8,6 +8,7 @@
 - hrp2: 30 joints with the required names, total mass, pose at q = 0, half-sitting waist height
   above the soles and foot flatness (forward kinematics), centre of mass in half sitting, static
   gravity torques of one support leg;
+- hrp2.collision.toml: capsule keys, unique names on links of the URDF, pairs of known capsules;
 - planar2: mass matrix and gravity vector against the closed form written in README.md.
 Exits non-zero on a failed check.
 """
@@ -272,9 +273,28 @@ def check_planar2(r):
     print("  planar2: mass matrix and gravity match the closed form of README.md")
 
 
+def check_collision(r, name):
+    """The collision sidecar: known keys, unique names on links of the URDF, positive radii, pairs of
+    two different known capsules on different links."""
+    with open(os.path.join(HERE, name + ".collision.toml"), "rb") as f:
+        doc = tomllib.load(f)
+    check(set(doc) == {"pairs", "capsule"}, "%s.collision: top-level keys %s" % (name, set(doc)))
+    caps = {}
+    for c in doc["capsule"]:
+        check(set(c) == {"name", "link", "a", "b", "radius"}, "%s.collision: capsule keys %s" % (name, set(c)))
+        check(c["name"] not in caps, "%s.collision: duplicate capsule %s" % (name, c["name"]))
+        check(c["link"] in r.links, "%s.collision: %s on unknown link %s" % (name, c["name"], c["link"]))
+        check(len(c["a"]) == 3 and len(c["b"]) == 3 and c["radius"] > 0, "%s.collision: capsule %s" % (name, c["name"]))
+        caps[c["name"]] = c
+    for a, b in doc["pairs"]:
+        check(a in caps and b in caps and caps[a]["link"] != caps[b]["link"], "%s.collision: pair %s, %s" % (name, a, b))
+    print("  %s.collision.toml: %d capsules, %d pairs" % (name, len(caps), len(doc["pairs"])))
+
+
 def main():
     r, doc = check_common("hrp2")
     check_hrp2(r, doc)
+    check_collision(r, "hrp2")
     check_common("pendulum")
     r, _ = check_common("planar2")
     check_planar2(r)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the robot models of this directory: hrp2, pendulum, planar2, tree (.urdf + .actuators.toml).
+"""Writes the robot models of this directory: hrp2, pendulum, planar2, tree (.urdf + .actuators.toml),
+and hrp2's collision capsules (hrp2.collision.toml).
 
 Every number of hrp2 is either a published figure of HRP-2 (marked pub in README.md) or an estimate
 whose reasoning is in README.md; this script is the single place where they are typed, so the URDF,
@@ -299,6 +300,84 @@ Sources (details in README.md):
                    Equal to the URDF <limit effort>.
   no_load_speed    1.5 × the published velocity limit (so the limit is reachable at 1/3 of stall)
 """, "hrp2.urdf", acts)
+    caps, pairs = hrp2_capsules()
+    write_collision_toml(os.path.join(HERE, "hrp2.collision.toml"), """
+Collision capsules of hrp2.urdf, written by robots/make_models.py (do not edit by hand); read by
+[constraints.self_collision] capsules = "…/hrp2.collision.toml" (src/problem/README.md, M32).
+A capsule is every point within `radius` (m) of the segment a–b (m, in the frame of `link`).
+Sizes (robots/README.md, "Collision capsules"): thigh, shank, upper arm and forearm join their
+joints, radius half their box's side; waist, chest, foot and hand lie inside their boxes (the
+hand's down to the closed gripper finger). `pairs`: the pairs a case uses unless it lists its own.
+""", caps, pairs)
+
+
+# Collision capsules (README "Collision capsules (`hrp2.collision.toml`)"): each the points within a
+# radius of a segment a-b in its link's frame. Limbs (thigh, shank, upper arm, forearm): the segment
+# joins the link's joint to the next joint (the geometry above), the radius is half the side of the
+# link's box cross-section (LINKS). Trunk (waist, chest), foot and hand: the segment runs along the
+# box's longest side through its centre and ends one radius inside its faces, the radius is half
+# its shortest side, so the capsule lies inside the box (the hand's box extended down to the
+# closed gripper finger). Left side given; the right mirrors y.
+
+
+def box_capsule(key, long_axis, extra_low=0.0):
+    """Capsule inscribed in LINKS[key]'s box: along `long_axis` (0, 1, 2), radius half the shortest
+    side; `extra_low` lengthens the box downward (z) by that much."""
+    _, com, size, _ = LINKS[key]
+    size = list(size)
+    centre = list(com)
+    if extra_low:
+        size[2] += extra_low
+        centre[2] -= extra_low / 2.0
+    r = min(size) / 2.0
+    a, b = list(centre), list(centre)
+    a[long_axis] -= size[long_axis] / 2.0 - r
+    b[long_axis] += size[long_axis] / 2.0 - r
+    return a, b, r
+
+
+def hrp2_capsules():
+    finger = LINKS["ARM_LINK6"]
+    # The finger's box bottom below the palm box's: hinge 0.05 below the wrist, finger box 0.08 long.
+    palm_bottom = LINKS["ARM_LINK5"][1][2] - LINKS["ARM_LINK5"][2][2] / 2.0
+    finger_bottom = -WRIST_TO_GRIPPER + finger[1][2] - finger[2][2] / 2.0
+    caps = [("waist", "BODY") + box_capsule("BODY", 1), ("chest", "CHEST_LINK1") + box_capsule("CHEST_LINK1", 1)]
+    for side, sign in (("l", 1), ("r", -1)):
+        def mirrored(a, b, r):
+            return (a[0], sign * a[1], a[2]), (b[0], sign * b[1], b[2]), r
+        leg, arm = side + "leg", side + "arm"
+        L, A = leg.upper(), arm.upper()
+        caps += [
+            (leg + "_thigh", L + "_LINK2", (0, 0, 0), (0, 0, -THIGH), LINKS["LEG_LINK2"][2][0] / 2.0),
+            (leg + "_shank", L + "_LINK3", (0, 0, 0), (0, 0, -SHANK), LINKS["LEG_LINK3"][2][0] / 2.0),
+            (leg + "_foot", L + "_LINK5") + mirrored(*box_capsule("LEG_LINK5", 0)),
+            (arm + "_upper_arm", A + "_LINK2", (0, 0, 0), (0, 0, -UPPER_ARM), LINKS["ARM_LINK2"][2][0] / 2.0),
+            (arm + "_forearm", A + "_LINK3", (0, 0, 0), (0, 0, -FOREARM), LINKS["ARM_LINK3"][2][0] / 2.0),
+            (arm + "_hand", A + "_LINK5") + mirrored(*box_capsule("ARM_LINK5", 2, palm_bottom - finger_bottom)),
+        ]
+    # Default pairs: hands and forearms against the trunk and both thighs; each part of one leg
+    # against each part of the other (whichever foot is the support).
+    pairs = [(arm + part, other) for arm in ("larm_", "rarm_") for part in ("hand", "forearm")
+             for other in ("chest", "waist", "lleg_thigh", "rleg_thigh")]
+    pairs += [("lleg_" + a, "rleg_" + b) for a in ("thigh", "shank", "foot") for b in ("thigh", "shank", "foot")]
+    return caps, pairs
+
+
+def write_collision_toml(path, header, caps, pairs):
+    names = [c[0] for c in caps]
+    assert len(set(names)) == len(names) and all(a in names and b in names for a, b in pairs)
+    with open(path, "w") as f:
+        for line in header.strip("\n").split("\n"):
+            f.write(("# " + line).rstrip() + "\n")
+        f.write("\npairs = [\n")
+        for a, b in pairs:
+            f.write('  ["%s", "%s"],\n' % (a, b))
+        f.write("]\n")
+        for name, link, a, b, r in caps:
+            f.write('\n[[capsule]]\nname = "%s"\nlink = "%s"\n' % (name, link))
+            f.write("a = [%s]\n" % ", ".join(float_toml(x) for x in a))
+            f.write("b = [%s]\n" % ", ".join(float_toml(x) for x in b))
+            f.write("radius = %s\n" % float_toml(r))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -420,4 +499,4 @@ if __name__ == "__main__":
     pendulum()
     planar2()
     tree()
-    print("wrote hrp2, pendulum, planar2, tree (.urdf, .actuators.toml) in", HERE)
+    print("wrote hrp2, pendulum, planar2, tree (.urdf, .actuators.toml), hrp2.collision.toml in", HERE)
