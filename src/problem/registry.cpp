@@ -8,6 +8,7 @@
 #include "problem/constraints/joint_limits.hpp"
 #include "problem/constraints/orientation.hpp"
 #include "problem/constraints/position.hpp"
+#include "problem/constraints/self_collision.hpp"
 #include "problem/constraints/velocity.hpp"
 #include "problem/criteria/energy.hpp"
 #include "problem/criteria/torque_squared.hpp"
@@ -23,6 +24,7 @@ const std::vector<ConstraintEntry>& constraint_registry() {
       {"contact", "wrench / robot weight", &ContactSpec::read},
       {"position", "m", &PositionsSpec::read},
       {"half_space", "m", &HalfSpacesSpec::read},
+      {"self_collision", "m", &SelfCollisionSpec::read},
       {"orientation", "sin of the angle error", &OrientationsSpec::read},
       {"fixed_joints", "rad", &FixedJointsSpec::read},
       {"energy_budget", "J", &EnergyBudgetSpec::read},

@@ -121,13 +121,16 @@ std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, co
   return out;
 }
 
-/// robot.urdf and robot.actuators made absolute against `dir` when relative.
+/// robot.urdf, robot.actuators and constraints.self_collision.capsules (a sidecar) made absolute
+/// against `dir` when relative.
 void absolutize_robot_paths(toml::table& t, const std::string& dir) {
-  auto* robot = t["robot"].as_table();
-  if (!robot) return;
-  for (const char* key : {"urdf", "actuators"})
-    if (auto* v = robot->get_as<std::string>(key); v && !v->get().empty() && std::filesystem::path(v->get()).is_relative())
-      robot->insert_or_assign(key, std::filesystem::absolute(std::filesystem::path(dir) / v->get()).lexically_normal().string());
+  const std::pair<toml::table*, const char*> paths[] = {{t["robot"].as_table(), "urdf"},
+                                                        {t["robot"].as_table(), "actuators"},
+                                                        {t["constraints"]["self_collision"].as_table(), "capsules"}};
+  for (const auto& [table, key] : paths)
+    if (auto* v = table ? table->get_as<std::string>(key) : nullptr;
+        v && !v->get().empty() && std::filesystem::path(v->get()).is_relative())
+      table->insert_or_assign(key, std::filesystem::absolute(std::filesystem::path(dir) / v->get()).lexically_normal().string());
 }
 
 struct Axis {
