@@ -326,6 +326,17 @@ TEST(SelfCollision, StudyResolvesTheSidecarAgainstTheBaseCase) {
   EXPECT_EQ(stored.constraint<SelfCollisionSpec>()->margin, 0.02);
 }
 
+TEST(SelfCollision, TheStudyIsTheKickWithCapsulesInsteadOfHalfSpaces) {
+  // studies/self_collision.toml is a copy of studies/kick.toml but for that one section.
+  Case kick = load_case(kSource + "/studies/kick.toml"), sc = load_case(kSource + "/studies/self_collision.toml");
+  ASSERT_NE(sc.constraint<SelfCollisionSpec>(), nullptr);
+  EXPECT_EQ(sc.constraint<SelfCollisionSpec>()->pairs.size(), 25u);
+  EXPECT_EQ(sc.constraint<SelfCollisionSpec>()->capsules.size(), 14u);
+  kick.resolved["constraints"].as_table()->erase("half_space");
+  sc.resolved["constraints"].as_table()->erase("self_collision");
+  EXPECT_EQ(text_of(sc.resolved), text_of(kick.resolved));
+}
+
 TEST(SelfCollision, KeysAreInTheKeyReference) {
   std::set<std::string> keys;
   for (const KeyDoc& k : case_keys()) keys.insert(k.key);

@@ -151,6 +151,9 @@ const char* const kPairsDoc = "pairs of capsule names [[\"A\", \"B\"], …], one
 }  // namespace
 
 std::shared_ptr<const ConstraintSpec> SelfCollisionSpec::read(CaseReader&, CaseReader& constraints) {
+  // Without the table the family is off and writes nothing: the resolved table, hence the hash,
+  // of every case that does not use it stays what it was before the family existed.
+  if (!constraints.is_documenting() && !constraints.contains("self_collision")) return nullptr;
   CaseReader sc = constraints.section(
       "self_collision", "capsules fixed in links kept apart, pair by pair, at every constraint instant (M19a)");
   // The sidecar's path is not written to the resolved case: its capsules and pairs are (below).
