@@ -303,7 +303,7 @@ Sources (details in README.md):
     caps, pairs = hrp2_capsules()
     write_collision_toml(os.path.join(HERE, "hrp2.collision.toml"), """
 Collision capsules of hrp2.urdf, written by robots/make_models.py (do not edit by hand); read by
-[constraints.self_collision] capsules = "…/hrp2.collision.toml" (src/problem/README.md, M32).
+[constraints.self_collision] capsules = "…/hrp2.collision.toml" (src/problem/README.md, M19a).
 A capsule is every point within `radius` (m) of the segment a–b (m, in the frame of `link`).
 Sizes (robots/README.md, "Collision capsules"): thigh, shank, upper arm and forearm join their
 joints, radius half their box's side; waist, chest, foot and hand lie inside their boxes (the

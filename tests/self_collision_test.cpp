@@ -213,6 +213,8 @@ std::vector<BadInput> bad_inputs() {
       {"sidecar_unknown_capsule", kWithSidecar, "pairs = [[\"hand\", \"foot\"]]\n" + kSidecarText.substr(kSidecarText.find('\n') + 1),
        "pairs[0]", true, "unknown capsule 'foot'"},
       {"sidecar_unknown_key", kWithSidecar, "pair = []\n" + kSidecarText, "pair", true, "unknown key"},
+      {"sidecar_syntax_error", kWithSidecar, "pairs = [\n", "", true, "TOML syntax error"},
+      {"sidecar_empty", kWithSidecar, "# no keys\n", "constraints.self_collision.capsules", false, "empty file"},
       {"sidecar_bad_radius", kWithSidecar, kSidecarText.substr(0, kSidecarText.rfind("0.05")) + "\"big\"\n", "capsule[1].radius",
        true, "expected a number"},
   };

@@ -167,13 +167,14 @@ std::shared_ptr<const ConstraintSpec> SelfCollisionSpec::read(CaseReader&, CaseR
     std::filesystem::path path(sidecar->as_string()->get());
     if (path.is_relative() && !sc.base_dir().empty()) path = std::filesystem::path(sc.base_dir()) / path;
     const std::string file = path.lexically_normal().string();
-    // The project's one input reader; its syntax errors keep their own FILE:LINE:COL.
+    // The project's one input reader.
     const toml::table doc = [&] {
       try {
         return tu::parse_file(file);
+      } catch (const TomlSyntaxError&) {
+        throw;  // its own FILE:LINE:COL first
       } catch (const InputError& e) {
-        if (e.file() == file && e.problem().rfind("TOML syntax error", 0) == 0) throw;
-        throw sc.error("capsules", e.what());
+        throw sc.error("capsules", e.what());  // missing, a folder, empty: the case's key names it
       }
     }();
     CaseReader side(doc, file, path.parent_path().string());
