@@ -179,7 +179,8 @@ std::shared_ptr<const ConstraintSpec> SelfCollisionSpec::read(CaseReader&, CaseR
     }();
     CaseReader side(doc, file, path.parent_path().string());
     read_capsules(side, spec->capsules, "a capsule");
-    if (auto given = side.optional_string_lists("pairs", 2, kPairsDoc)) sidecar_pairs = resolve_pairs(side, "pairs", *given, spec->capsules);
+    if (auto given = side.optional_string_lists("pairs", 2, kPairsDoc))
+      sidecar_pairs = resolve_pairs(side, "pairs", *given, spec->capsules);
     side.check_unknown_keys();
   }
   read_capsules(sc, spec->capsules, "a capsule fixed in a link, added to the sidecar's");
