@@ -4,6 +4,7 @@
 #include "problem/constraints/contact.hpp"
 #include "problem/constraints/energy_budget.hpp"
 #include "problem/constraints/fixed_joints.hpp"
+#include "problem/constraints/foot_speed.hpp"
 #include "problem/constraints/half_space.hpp"
 #include "problem/constraints/joint_limits.hpp"
 #include "problem/constraints/orientation.hpp"
@@ -28,6 +29,7 @@ const std::vector<ConstraintEntry>& constraint_registry() {
       {"orientation", "sin of the angle error", &OrientationsSpec::read},
       {"fixed_joints", "rad", &FixedJointsSpec::read},
       {"energy_budget", "J", &EnergyBudgetSpec::read},
+      {"foot_speed", "m/s", &FootSpeedsSpec::read},
   };
   return families;
 }
