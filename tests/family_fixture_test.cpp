@@ -74,7 +74,10 @@ TEST_P(CriterionFixture, DerivativesAndHessianMatchDifferences) {
   std::mt19937 rng(43);
   const std::vector<double> x = random_point(p, rng), lambda = random_multipliers(p, rng);
   check_derivatives(p, x);
-  check_hessian(p, x, 1.0, std::vector<double>(lambda.size(), 0.0), name + " alone");
+  // A criterion linear in x (the duration tf) has no curvature of its own: H must then be zero.
+  const Criterion& f = p.criterion();
+  const bool curved = f.curvature() != Curvature::kNone || f.tf_term_curvature(p.tf(x.data())) != 0.0;
+  check_hessian(p, x, 1.0, std::vector<double>(lambda.size(), 0.0), name + " alone", curved);
   check_hessian(p, x, 0.6, lambda, name + " with every row of its case");
 }
 

@@ -104,6 +104,7 @@ class MotionProblem {
 
   const Model& model() const { return model_; }
   const Case& problem_case() const { return c_; }
+  const Criterion& criterion() const { return *criterion_; }
   const std::vector<InstantState>& instants() const { return instants_; }
 
  private:

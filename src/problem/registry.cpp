@@ -12,6 +12,8 @@
 #include "problem/constraints/self_collision.hpp"
 #include "problem/constraints/velocity.hpp"
 #include "problem/criteria/energy.hpp"
+#include "problem/criteria/foot_speed.hpp"
+#include "problem/criteria/time.hpp"
 #include "problem/criteria/torque_squared.hpp"
 #include "problem/criterion.hpp"
 
@@ -38,6 +40,8 @@ const std::vector<CriterionEntry>& criterion_registry() {
   static const std::vector<CriterionEntry> criteria = {
       {"energy", "the energy of eq. (20), J", &EnergySpec::read},
       {"torque_squared", "∫ Σ u² dt", &TorqueSquaredSpec::read},
+      {"foot_speed", "−(a point's speed along a world direction at an instant), m/s", &FootSpeedSpec::read},
+      {"time", "the duration tf, s (needs motion.tf_free)", &TimeSpec::read},
   };
   return criteria;
 }
