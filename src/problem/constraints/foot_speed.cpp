@@ -7,14 +7,14 @@
 
 namespace motopt::problem {
 
-PointSpeed read_point_speed(CaseReader& e) {
+PointSpeed read_point_speed(CaseReader& e, const std::string& note) {
   PointSpeed p;
-  p.link = e.string("link", "the link the point is fixed in");
-  p.point = e.vector3("point", Vector3::Zero(), Range::magnitude(kMaxLength), "m", "the point in the link's frame");
+  p.link = e.string("link", "the link the point is fixed in" + note);
+  p.point = e.vector3("point", Vector3::Zero(), Range::magnitude(kMaxLength), "m", "the point in the link's frame" + note);
   p.direction = e.vector3("direction", Range::magnitude(std::numeric_limits<double>::max()), "",
-                          "the world direction d of the speed d · ṗ (normalized)");
+                          "the world direction d of the speed d · ṗ (normalized)" + note);
   // ṗ = 0 at s = 0 and 1 (point to point): only interior instants have a speed to ask for.
-  p.at = e.number("at", Range{0.0, 1.0, true, true}, "", "the instant (s = t/tf, inside (0, 1))");
+  p.at = e.number("at", Range{0.0, 1.0, true, true}, "", "the instant (s = t/tf, inside (0, 1))" + note);
   const double norm = p.direction.stableNorm();  // no overflow for huge components
   if (!e.is_documenting()) {
     if (!(norm > 1e-9)) throw e.error("direction", "must be non-zero");

@@ -24,8 +24,8 @@ struct PointSpeed {
 };
 
 /// Declares and reads link, point, direction (normalized, written normalized to the resolved
-/// table) and at in `e` (a [[constraints.foot_speed]] element or [criterion]).
-PointSpeed read_point_speed(CaseReader& e);
+/// table) and at in `e` (a [[constraints.foot_speed]] element or [criterion]); `note` ends each doc.
+PointSpeed read_point_speed(CaseReader& e, const std::string& note = "");
 
 /// The point's link resolved on a robot: its index and the joints that move it. A link of the
 /// root body (the support) never moves: an InputError naming `key`.

@@ -32,7 +32,7 @@ class FootSpeed final : public Criterion {
 
 std::shared_ptr<const CriterionSpec> FootSpeedSpec::read(CaseReader& criterion) {
   auto spec = std::make_shared<FootSpeedSpec>();
-  spec->point = read_point_speed(criterion);
+  spec->point = read_point_speed(criterion, "; type = \"foot_speed\" only: its speed is maximized");
   return spec;
 }
 
