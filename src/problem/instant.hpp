@@ -72,6 +72,22 @@ int link_index(const ProblemContext& ctx, const std::string& name, const std::st
 /// The joints that move a link (its body's support), or none for a link of the root body.
 std::vector<int> joints_moving(const ProblemContext& ctx, int link);
 
+/// The link of each element of a family's list (`element.link`, named `KEY[i].link` in errors)
+/// and the joints that move it.
+struct BoundLinks {
+  std::vector<int> link;
+  std::vector<std::vector<int>> joints;
+};
+template <class Element>
+BoundLinks bind_links(const ProblemContext& ctx, const std::vector<Element>& elements, const std::string& key) {
+  BoundLinks b;
+  for (size_t i = 0; i < elements.size(); ++i) {
+    b.link.push_back(link_index(ctx, elements[i].link, key + "[" + std::to_string(i) + "].link"));
+    b.joints.push_back(joints_moving(ctx, b.link.back()));
+  }
+  return b;
+}
+
 inline constexpr double kDeg = 3.14159265358979323846 / 180.0;
 /// Ipopt treats |bound| ≥ 1e19 as no bound.
 inline constexpr double kIpoptInf = 1e19;

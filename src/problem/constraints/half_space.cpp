@@ -11,9 +11,8 @@ namespace {
 class HalfSpaces final : public ConstraintFamily {
  public:
   HalfSpaces(const ProblemContext& ctx, const HalfSpacesSpec& spec) : model_(ctx.model), spec_(spec) {
-    for (size_t i = 0; i < spec.half_spaces.size(); ++i)
-      link_.push_back(link_index(ctx, spec.half_spaces[i].link, "constraints.half_space[" + std::to_string(i) + "].link"));
-    for (int l : link_) joints_.push_back(joints_moving(ctx, l));
+    BoundLinks b = bind_links(ctx, spec.half_spaces, "constraints.half_space");
+    link_ = std::move(b.link), joints_ = std::move(b.joints);
   }
   Curvature curvature() const override { return Curvature::kState; }
   void path_rows(int instant, bool, std::vector<Row>& rows) const override {

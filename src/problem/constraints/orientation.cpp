@@ -12,9 +12,8 @@ namespace {
 class Orientations final : public ConstraintFamily {
  public:
   Orientations(const ProblemContext& ctx, const OrientationsSpec& spec) : model_(ctx.model), spec_(spec) {
-    for (size_t i = 0; i < spec.orientations.size(); ++i)
-      link_.push_back(link_index(ctx, spec.orientations[i].link, "constraints.orientation[" + std::to_string(i) + "].link"));
-    for (int l : link_) joints_.push_back(joints_moving(ctx, l));
+    BoundLinks b = bind_links(ctx, spec.orientations, "constraints.orientation");
+    link_ = std::move(b.link), joints_ = std::move(b.joints);
   }
   Curvature curvature() const override { return Curvature::kState; }
   void point_instants(std::vector<double>& s) const override {

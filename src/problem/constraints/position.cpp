@@ -13,9 +13,8 @@ enum Kind { kLink, kCom, kComEqual };
 class Positions final : public ConstraintFamily {
  public:
   Positions(const ProblemContext& ctx, const PositionsSpec& spec) : model_(ctx.model), spec_(spec), all_(ctx.all_joints) {
-    for (size_t i = 0; i < spec.positions.size(); ++i)
-      link_.push_back(link_index(ctx, spec.positions[i].link, "constraints.position[" + std::to_string(i) + "].link"));
-    for (int l : link_) joints_.push_back(joints_moving(ctx, l));
+    BoundLinks b = bind_links(ctx, spec.positions, "constraints.position");
+    link_ = std::move(b.link), joints_ = std::move(b.joints);
   }
   Curvature curvature() const override { return Curvature::kState; }
   void point_instants(std::vector<double>& s) const override {
