@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Cold solves of the HRP-2 kick from five initial durations, knee bent >= 20 deg and free.
 
-    tests/bench/cold_solves.py [--build build] [--against OTHER_BUILD] [--tf 1.3,1.4,1.5,1.6,1.7]
+    tests/bench/cold_solves.py [--build build] [--against OTHER_BUILD] [--tf 1.3,1.4,1.5,1.6,1.7] [--set K=V]...
 
 Runs `motopt solve studies/kick.toml --threads 1` once per (knee, initial tf) with each build
 (interleaved, so both see the same machine), and prints per solve and per build: status,
@@ -20,11 +20,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 KNEES = {"bent": 20.0, "free": -2.0}  # constraints.joint_limits.lower_deg.RLEG_JOINT3
 
 
-def solve(build, knee, tf):
+def solve(build, knee, tf, extra):
     with tempfile.TemporaryDirectory() as out:
         cmd = [os.path.join(build, "motopt"), "solve", os.path.join(ROOT, "studies", "kick.toml"), "--quiet",
                "--threads", "1", "--out", out, "--set", f"motion.tf={tf}",
                "--set", f"constraints.joint_limits.lower_deg.RLEG_JOINT3={KNEES[knee]}"]
+        for kv in extra:
+            cmd += ["--set", kv]
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode not in (0, 4):
             sys.exit(f"{' '.join(cmd)}: exit {p.returncode}: {p.stderr.strip()}")
@@ -50,21 +52,26 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--against", help="a second build (e.g. of the previous main), run interleaved")
     ap.add_argument("--tf", default="1.3,1.4,1.5,1.6,1.7")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case override for every solve of --build (a lever to measure), repeatable")
     a = ap.parse_args()
-    builds = [a.build] + ([a.against] if a.against else [])
-    runs = {b: [] for b in builds}
+    # (label, build, overrides): the --set levers apply to --build only, so --against build measures them.
+    builds = [("lever" if a.set and a.against else "build", a.build, a.set)]
+    if a.against:
+        builds.append(("against", a.against, []))
+    runs = {label: [] for label, _, _ in builds}
     for knee in KNEES:
         for tf in [float(v) for v in a.tf.split(",")]:
-            for b in builds:
-                r = solve(b, knee, tf)
-                runs[b].append(r)
-                print(f"{os.path.relpath(b, ROOT):24s} knee {knee:4s} tf0 {tf:.1f}: {r['status']:22s} "
+            for label, b, extra in builds:
+                r = solve(b, knee, tf, extra)
+                runs[label].append(r)
+                print(f"{label:8s} knee {knee:4s} tf0 {tf:.1f}: {r['status']:22s} "
                       f"{r['iterations']:4d} it  {r['energy']:.4f} J  {r['total']:.2f} s = Ipopt {r['ipopt']:.2f} + "
                       f"Hessian {r['hessian']:.2f} + other {r['other']:.2f}  ({r['ms_per_iter']:.1f} ms/it Ipopt, "
                       f"{r['hess_ms']:.1f} ms/Hessian)  dense {r['dense']:.1e}", flush=True)
-    for b in builds:
-        rs = runs[b]
-        print(f"\n{b}: medians [min, max] over {len(rs)} cold solves")
+    for label, b, extra in builds:
+        rs = runs[label]
+        print(f"\n{label} ({b}{', ' + ' '.join(extra) if extra else ''}): medians [min, max] over {len(rs)} cold solves")
         for key, unit in [("total", "s"), ("iterations", ""), ("ipopt", "s"), ("hessian", "s"), ("other", "s"),
                           ("ms_per_iter", "ms Ipopt per iteration"), ("hess_ms", "ms per Hessian")]:
             print(f"  {key:12s} {spread([r[key] for r in rs])} {unit}")
