@@ -146,3 +146,30 @@ TEST(MotionProblem, LagrangianHessianIsBitwiseTheSameWithOneAndTwoThreads) {
 
 }  // namespace
 }  // namespace motopt::problem
+
+namespace motopt::problem {
+namespace {
+
+// Joint limits on the control points: no rows, every spline parameter inside the joint's range, so
+// q(t) is inside it at every t of a random feasible-box point (convex hull of the control points).
+TEST(MotionProblem, JointLimitsOnControlPointsHoldAtEveryInstant) {
+  const std::string kick = std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml";
+  const Case c = load_case(kick, {"constraints.joint_limits.at=control_points"});
+  const Model model = solver::load_case_model(c);
+  MotionProblem p(c, model);
+  for (int r = 0; r < p.num_constraints(); ++r) ASSERT_NE(std::string(p.row_family(r)), "joint_limits");
+  std::vector<double> lo(p.num_variables()), hi(p.num_variables()), x(p.num_variables());
+  p.variable_bounds(lo.data(), hi.data());
+  std::mt19937 rng(3);
+  for (size_t i = 0; i < x.size(); ++i) x[i] = std::uniform_real_distribution<double>(lo[i], std::min(hi[i], lo[i] + 1e3))(rng);
+  const int knee = model.joint_index("RLEG_JOINT3");
+  const int np = p.num_params_per_joint();
+  EXPECT_GE(lo[knee * np + np / 2], 20.0 * kDeg - 1e-12);  // an interior parameter, bounded like the ends
+  for (const TrajectorySample& s : p.sample(x.data(), 1000.0))
+    for (int j = 0; j < model.nq; ++j)
+      if (std::isfinite(model.q_min[j])) ASSERT_GE(s.q[j], lo[j * np] - 1e-12) << model.joint_names[j] << " at " << s.t;
+  EXPECT_THROW(load_case(kick, {"constraints.joint_limits.at=everywhere"}), InputError);
+}
+
+}  // namespace
+}  // namespace motopt::problem

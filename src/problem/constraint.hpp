@@ -37,8 +37,11 @@ struct Row {
 
 /// Joint ranges imposed by families (rad): they bound the spline's end parameters and clamp the
 /// initial guess; a fixed joint (finite `fixed`) has every parameter equal to its value (eq. 19).
+/// `hull`: every parameter of the joint in [lo, hi], so q(t) is within its range at every t (a
+/// B-spline lies in the convex hull of its control points).
 struct JointRanges {
   Eigen::VectorXd lo, hi, fixed;
+  std::vector<char> hull;
 };
 
 class ConstraintFamily {

@@ -79,6 +79,7 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   ranges_.lo = Eigen::VectorXd::Constant(nq, -kInf);
   ranges_.hi = Eigen::VectorXd::Constant(nq, kInf);
   ranges_.fixed = Eigen::VectorXd::Constant(nq, std::numeric_limits<double>::quiet_NaN());
+  ranges_.hull.assign(nq, 0);
   for (const Case::UsedFamily& f : c.constraints) {
     families_.push_back(f.spec->bind(ctx_));
     family_entry_.push_back(f.registry_index);
@@ -198,7 +199,7 @@ void MotionProblem::variable_bounds(double* x_l, double* x_u) const {
       double& U = x_u[j * np + l];
       if (std::isfinite(ranges_.fixed[j])) {
         L = U = ranges_.fixed[j];  // eq. (19): all coefficients equal ⇒ q_j(t) ≡ q_j0
-      } else if (l == 0 || l == np - 1 || span == 0.0) {
+      } else if (l == 0 || l == np - 1 || span == 0.0 || ranges_.hull[j]) {
         L = lo, U = hi;
       } else {
         L = lo - span, U = hi + span;

@@ -10,7 +10,8 @@ namespace {
 
 class JointLimits final : public ConstraintFamily {
  public:
-  JointLimits(const ProblemContext& ctx, const JointLimitsSpec& spec) : nq_(ctx.model.nq), enabled_(spec.enabled) {
+  JointLimits(const ProblemContext& ctx, const JointLimitsSpec& spec)
+      : nq_(ctx.model.nq), enabled_(spec.enabled), hull_(spec.on_control_points) {
     q_lo_ = ctx.model.q_min, q_hi_ = ctx.model.q_max;
     for (const auto& [name, deg] : spec.lower_deg) {
       const int k = joint_index(ctx, name, "constraints.joint_limits.lower_deg." + name);
@@ -28,7 +29,7 @@ class JointLimits final : public ConstraintFamily {
   }
   Curvature curvature() const override { return Curvature::kNone; }
   void path_rows(int instant, bool at_end, std::vector<Row>& rows) const override {
-    if (!enabled_ || at_end) return;  // q = q_init / q_final there, held by the variable bounds
+    if (!enabled_ || hull_ || at_end) return;  // q = q_init / q_final there, held by the variable bounds
     for (int j = 0; j < nq_; ++j)
       if (std::isfinite(q_lo_[j]) || std::isfinite(q_hi_[j])) {
         Row r;
@@ -48,11 +49,12 @@ class JointLimits final : public ConstraintFamily {
     if (!enabled_) return;
     ranges.lo = ranges.lo.cwiseMax(q_lo_);
     ranges.hi = ranges.hi.cwiseMin(q_hi_);
+    if (hull_) std::fill(ranges.hull.begin(), ranges.hull.end(), 1);
   }
 
  private:
   int nq_;
-  bool enabled_;
+  bool enabled_, hull_;
   Eigen::VectorXd q_lo_, q_hi_;
 };
 
@@ -62,6 +64,13 @@ std::shared_ptr<const ConstraintSpec> JointLimitsSpec::read(CaseReader&, CaseRea
   CaseReader t = constraints.section("joint_limits", "joint limits, eq. (13), at every interior constraint instant");
   auto spec = std::make_shared<JointLimitsSpec>();
   spec->enabled = t.boolean("enabled", true, "URDF joint limits on q (and the bounds of the end postures)");
+  // Written to the resolved table only when given, so the cases that leave it out keep their hash.
+  const std::string at = t.optional_string(
+      "at", "\"instants\" (default: rows at the interior constraint instants) or \"control_points\" (bounds on "
+            "every spline parameter: the limits hold at every t)");
+  if (!at.empty() && at != "instants" && at != "control_points")
+    throw t.error("at", "expected \"instants\" or \"control_points\"");
+  spec->on_control_points = at == "control_points";
   spec->lower_deg = t.number_map("lower_deg", Range::magnitude(kMaxAngleDeg), "deg",
                                  "raised lower limits per joint (the larger of this and the URDF's)");
   spec->upper_deg = t.number_map("upper_deg", Range::magnitude(kMaxAngleDeg), "deg",
