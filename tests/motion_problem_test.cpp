@@ -167,7 +167,9 @@ TEST(MotionProblem, JointLimitsOnControlPointsHoldAtEveryInstant) {
   EXPECT_GE(lo[knee * np + np / 2], 20.0 * kDeg - 1e-12);  // an interior parameter, bounded like the ends
   for (const TrajectorySample& s : p.sample(x.data(), 1000.0))
     for (int j = 0; j < model.nq; ++j)
-      if (std::isfinite(model.q_min[j])) ASSERT_GE(s.q[j], lo[j * np] - 1e-12) << model.joint_names[j] << " at " << s.t;
+      if (std::isfinite(model.q_min[j])) {
+        ASSERT_GE(s.q[j], lo[j * np] - 1e-12) << model.joint_names[j] << " at " << s.t;
+      }
   EXPECT_THROW(load_case(kick, {"constraints.joint_limits.at=everywhere"}), InputError);
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <numeric>
 
 #include <omp.h>
 
@@ -60,7 +61,7 @@ MotionProblem::Scratch::Scratch(int nq)
 namespace {
 std::vector<int> iota(int n) {
   std::vector<int> v(n);
-  for (int k = 0; k < n; ++k) v[k] = k;
+  std::iota(v.begin(), v.end(), 0);
   return v;
 }
 }  // namespace
@@ -384,7 +385,7 @@ void MotionProblem::jacobian(const double* x, double* values) {
 const Criterion* MotionProblem::integral_term(const Row& r) const { return families_[r.family]->integral_term(r); }
 
 void MotionProblem::integral_row_gradient(const Row& r, double tf_now, Scratch& s, double* values) {
-  const int np = spline_.num_params(), nq = model_.nq;
+  const int np = spline_.num_params();
   const Criterion& term = *integral_term(r);
   Eigen::VectorXd& grad = integral_grad_;  // ∂row/∂x, n entries
   grad.setZero(n_);
@@ -394,13 +395,8 @@ void MotionProblem::integral_row_gradient(const Row& r, double tf_now, Scratch& 
     const InstantState& st = instants_[i];
     s.g.setZero();
     term.add_share_gradient(at, st, tf_now, 1.0, s.rows, s.g.data());
-    for (int j = 0; j < nq; ++j)  // through the spline weights (eq. 10)
-      for (int l = 0; l < st.w.count; ++l)
-        grad[j * np + st.w.index[l]] += s.g[j] * st.w.w[l] + s.g[nq + j] * st.w.dw[l] / tf_now +
-                                        s.g[2 * nq + j] * st.w.ddw[l] / (tf_now * tf_now);
-    if (c_.tf_free)
-      grad[n_ - 1] += term.share_tf_partial(at, st, tf_now, 1.0) -
-                      (s.g.segment(nq, nq).dot(st.qd) + 2.0 * s.g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
+    add_state_gradient_to_x(st, tf_now, s.g, grad.data());
+    if (c_.tf_free) grad[n_ - 1] += term.share_tf_partial(at, st, tf_now, 1.0);
   }
   if (c_.tf_free) grad[n_ - 1] += term.tf_term_derivative(tf_now);
   int e = 0;
@@ -434,19 +430,25 @@ void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, dou
   }
 }
 
-void MotionProblem::add_instant_lagrangian_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                                    const double* lambda, Scratch& s, double* out) const {
+void MotionProblem::add_state_gradient_to_x(const InstantState& st, double tf_now, const Eigen::VectorXd& g,
+                                            double* out) const {
   const int np = spline_.num_params(), nq = model_.nq;
-  Eigen::VectorXd& g = s.g;  // ∂ℓ_i/∂(q, q̇, q̈)
-  instant_state_gradient(i, st, tf_now, sigma, lambda, s, g.data());
   // q = Σ w_l p_l, q̇ = Σ w'_l p_l / tf, q̈ = Σ w''_l p_l / tf² (eq. 10).
   for (int j = 0; j < nq; ++j)
     for (int l = 0; l < st.w.count; ++l)
       out[j * np + st.w.index[l]] +=
           g[j] * st.w.w[l] + g[nq + j] * st.w.dw[l] / tf_now + g[2 * nq + j] * st.w.ddw[l] / (tf_now * tf_now);
+  // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf.
+  if (c_.tf_free) out[n_ - 1] -= (g.segment(nq, nq).dot(st.qd) + 2.0 * g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
+}
+
+void MotionProblem::add_instant_lagrangian_gradient(int i, InstantState& st, double tf_now, double sigma,
+                                                    const double* lambda, Scratch& s, double* out) const {
+  Eigen::VectorXd& g = s.g;  // ∂ℓ_i/∂(q, q̇, q̈)
+  instant_state_gradient(i, st, tf_now, sigma, lambda, s, g.data());
+  add_state_gradient_to_x(st, tf_now, g, out);
   if (c_.tf_free) {
-    // ∂q̇/∂tf = −q̇/tf, ∂q̈/∂tf = −2 q̈/tf, and the objective's factor tf.
-    out[n_ - 1] -= (g.segment(nq, nq).dot(st.qd) + 2.0 * g.segment(2 * nq, nq).dot(st.qdd)) / tf_now;
+    // The explicit ∂/∂tf of the shares (the criterion's factor tf).
     if (sigma != 0.0 && criterion_->has_share(info(i))) out[n_ - 1] += criterion_->share_tf_partial(info(i), st, tf_now, sigma);
     if (lambda)
       for_each_row_at(i, lambda, [&](const Row& row, double l) {

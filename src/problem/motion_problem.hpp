@@ -197,6 +197,9 @@ class MotionProblem {
   /// criterion by their gradients. Reads no dtau_* matrix, so st may come from an update without them.
   void hessian_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
                               DynamicsWeights& dw, Scratch& s, double* out) const;
+  /// out (n entries) += a state gradient g (3 nq, ∂/∂(q, q̇, q̈) at st) through the spline weights,
+  /// and its tf entry through q̇ and q̈.
+  void add_state_gradient_to_x(const InstantState& st, double tf, const Eigen::VectorXd& g, double* out) const;
   /// Adds instant st's share of ∇_x(σ f + Σ λ g) to out (the state gradient through the spline
   /// weights, and the tf entry).
   void add_instant_lagrangian_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
