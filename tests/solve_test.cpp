@@ -38,6 +38,33 @@ TEST(Solve, RotorRestToRestConvergesToTheContinuousOptimumFromAbove) {
   EXPECT_LT(previous_error, 0.06 * exact);
 }
 
+TEST(Solve, WarmStartFromANeighbourWithOtherRowsOrVariablesStillSolves) {
+  // A study's nearest neighbour may have other constraint instants (other rows: its x is usable,
+  // its multipliers are not) or another npj (other variables: nothing is usable).
+  const std::string file = src("tests/data/turntable.toml");
+  const problem::Case coarse = problem::load_case(file);
+  const Model model = load_case_model(coarse);
+  const SolveResult from = solve(coarse, model);
+  ASSERT_TRUE(from.optimal) << from.status;
+  SolveOptions o;
+  o.warm_start = WarmStart{from.x, from.z_L, from.z_U, from.lambda};
+
+  const problem::Case finer = problem::load_case(file, {"discretization.constraint_instants=9"});
+  const SolveResult cold = solve(finer, model);
+  const SolveResult warm = solve(finer, model, o);
+  ASSERT_NE(from.m, cold.m);
+  ASSERT_TRUE(warm.optimal) << warm.status;
+  EXPECT_NEAR(warm.objective, cold.objective, 1e-7 * cold.objective);
+  EXPECT_LT(warm.iterations, cold.iterations);  // it did start from the neighbour's x
+
+  const problem::Case other_npj = problem::load_case(file, {"motion.npj=9"});
+  const SolveResult cold9 = solve(other_npj, model);
+  const SolveResult warm9 = solve(other_npj, model, o);
+  ASSERT_NE(from.n, cold9.n);
+  EXPECT_EQ(warm9.iterations, cold9.iterations);  // a cold start, bitwise
+  EXPECT_EQ(warm9.objective, cold9.objective);
+}
+
 TEST(Solve, StandingStillCostsExactlyItsStaticJouleEnergy) {
   // Initial guess of the kick = half-sitting held still: u is the static torque at every instant,
   // q̇ = 0, so eq. (20) is tf · Σ R/Kem² u_static² and the trapezoid rule is exact.

@@ -105,7 +105,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   o.SetNumericValue("acceptable_tol", c.solver.acceptable_tol);
   o.SetIntegerValue("max_iter", max_iter);
   o.SetNumericValue("max_cpu_time", c.solver.max_cpu_time);
-  if (warm) {
+  if (warm && !warm->z_L.empty()) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("mu_init", 1e-4);
   } else if (exact_hessian) {
@@ -130,13 +130,31 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
 
 }  // namespace
 
-SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions& options) {
+namespace {
+
+/// The part of a warm start this problem can use: all of it when its sizes match; its x alone
+/// (multipliers from Ipopt's own initialization, a cold μ0) when only the rows differ, as between
+/// neighbours that differ in their constraint instants or families; nothing when the variables
+/// differ (another npj or tf_free).
+std::optional<WarmStart> usable_warm_start(const std::optional<WarmStart>& ws, int n, int m) {
+  if (!ws || static_cast<int>(ws->x.size()) != n) return std::nullopt;
+  if (static_cast<int>(ws->z_L.size()) == n && static_cast<int>(ws->z_U.size()) == n &&
+      static_cast<int>(ws->lambda.size()) == m)
+    return ws;
+  return WarmStart{ws->x, {}, {}, {}};
+}
+
+}  // namespace
+
+SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions& options_in) {
   const double t0 = steady_seconds();
   problem::MotionProblem problem(c, model);
   SolveResult result;
   result.n = problem.num_variables();
   result.m = problem.num_constraints();
   result.nnz_jacobian = problem.num_jacobian_nonzeros();
+  SolveOptions options = options_in;
+  options.warm_start = usable_warm_start(options_in.warm_start, result.n, result.m);
 
   Ipopt::ApplicationReturnStatus status;
   if (c.solver.hessian == "lbfgs" || c.solver.hessian == "exact") {
