@@ -58,6 +58,37 @@ TEST(PointToPointSpline, DerivativesMatchFiniteDifferences) {
   }
 }
 
+TEST(PointToPointSpline, DerivativeControlPointsBoundTheSlopeAndIntegrateToTheRise) {
+  for (int npj : {6, 7, 9, 14}) {
+    PointToPointSpline sp(npj);
+    std::mt19937 rng(npj);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Eigen::MatrixXd P(sp.num_params(), 1);
+    for (int i = 0; i < P.size(); ++i) P.data()[i] = u(rng);
+    const auto points = sp.derivative_points();
+    ASSERT_EQ(static_cast<int>(points.size()), sp.num_params() - 1);  // the repeated end coefficients add none
+    double lo = 0.0, hi = 0.0, integral = 0.0;  // the repeated end coefficients give Q = 0 at both ends
+    const int m = npj - 3;  // uniform intervals; the derivative's knots are the spline's without its ends
+    for (size_t i = 0; i < points.size(); ++i) {
+      const double Q = points[i].scale * (P(points[i].to, 0) - P(points[i].from, 0));
+      lo = std::min(lo, Q), hi = std::max(hi, Q);
+      // ∫ N_{i,2} = (support of N_{i,2}) / 3 = 3/scale · 1/3: so Σ Q_i ∫N_i = Σ (p_to − p_from).
+      integral += Q / points[i].scale;
+    }
+    EXPECT_NEAR(integral, P(sp.num_params() - 1, 0) - P(0, 0), 1e-12) << npj;
+    Eigen::VectorXd q(1), qd(1), qdd(1);
+    double seen_lo = INFINITY, seen_hi = -INFINITY;
+    for (int k = 0; k <= 20000; ++k) {  // tf = 1: q̇ = q'(s)
+      sp.evaluate(P, 1.0, k / 20000.0, q, qd, qdd);
+      ASSERT_LE(qd[0], hi + 1e-12) << npj;  // the convex hull
+      ASSERT_GE(qd[0], lo - 1e-12) << npj;
+      seen_lo = std::min(seen_lo, qd[0]), seen_hi = std::max(seen_hi, qd[0]);
+    }
+    // The hull is not loose by more than the spread of the control points (the bound is useful).
+    EXPECT_GT(seen_hi - seen_lo, 0.25 * (hi - lo)) << npj << " over " << m << " intervals";
+  }
+}
+
 TEST(PointToPointSpline, ConstantParametersGiveConstantMotion) {
   PointToPointSpline sp(9);
   Eigen::MatrixXd P = Eigen::MatrixXd::Constant(sp.num_params(), 1, 0.7);

@@ -173,5 +173,64 @@ TEST(MotionProblem, JointLimitsOnControlPointsHoldAtEveryInstant) {
   EXPECT_THROW(load_case(kick, {"constraints.joint_limits.at=everywhere"}), InputError);
 }
 
+
+// Velocity limits on the control points of q'(s): linear rows (two per control point with tf
+// free), with exact derivatives; where they hold, |q̇| ≤ q̇_max at every t; slightly below the
+// smallest tf they allow, a row is violated and so is the sampled velocity somewhere.
+TEST(MotionProblem, VelocityLimitsOnControlPointsHoldAtEveryInstant) {
+  const std::string kick = std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml";
+  const Case c = load_case(kick, {"constraints.actuator.velocity_limits_at=\"control_points\""});
+  const Model model = solver::load_case_model(c);
+  MotionProblem p(c, model);
+  const int np = p.num_params_per_joint(), n = p.num_variables();
+  int rows = 0;
+  for (int r = 0; r < p.num_constraints(); ++r)
+    if (std::string(p.row_family(r)) == "velocity") {
+      ++rows;
+      EXPECT_TRUE(p.row_is_linear(r));
+    }
+  EXPECT_EQ(rows, 2 * (np - 1) * model.nq);
+  std::mt19937 rng(8);
+  std::vector<double> x = random_point(p, rng);
+  check_derivatives(p, x);
+  // The smallest tf these parameters allow: max over joints and control points of |Q| / q̇_max.
+  std::vector<double> g(p.num_constraints()), lo(p.num_constraints()), hi(p.num_constraints());
+  p.constraint_bounds(lo.data(), hi.data());
+  double tf_min = 0.0;
+  x[n - 1] = 1.0;  // the upper rows are Q/q̇_max − tf, the lower ones Q/q̇_max + tf
+  p.constraints(x.data(), g.data());
+  for (int r = 0; r < p.num_constraints(); ++r)
+    if (std::string(p.row_family(r)) == "velocity") tf_min = std::max(tf_min, std::abs(g[r] + (hi[r] == 0.0 ? 1.0 : -1.0)));
+  ASSERT_GT(tf_min, 0.0);
+  auto worst_ratio = [&](double tf) {
+    x[n - 1] = tf;
+    double worst = 0.0;
+    for (const TrajectorySample& s : p.sample(x.data(), 2000.0))
+      for (int j = 0; j < model.nq; ++j) worst = std::max(worst, std::abs(s.qd[j]) / model.qd_max[j]);
+    return worst;
+  };
+  auto rows_hold = [&](double tf) {
+    x[n - 1] = tf;
+    p.constraints(x.data(), g.data());
+    for (int r = 0; r < p.num_constraints(); ++r)
+      if (std::string(p.row_family(r)) == "velocity" && (g[r] > hi[r] + 1e-12 || g[r] < lo[r] - 1e-12)) return false;
+    return true;
+  };
+  EXPECT_TRUE(rows_hold(tf_min * (1 + 1e-9)));
+  EXPECT_LE(worst_ratio(tf_min * (1 + 1e-9)), 1.0 + 1e-9);
+  EXPECT_FALSE(rows_hold(tf_min * 0.999));
+  EXPECT_GT(worst_ratio(0.5 * tf_min), 1.0);  // the bound is not vacuous
+  const Violations v = p.violations(x.data(), 1000.0);
+  bool reported = false;
+  for (const FamilyViolation& f : v)
+    if (f.family == "velocity") {
+      reported = true;
+      EXPECT_GT(f.dense, 0.0);
+      EXPECT_GT(f.at_instants, 0.0);
+    }
+  EXPECT_TRUE(reported);
+  EXPECT_THROW(load_case(kick, {"constraints.actuator.velocity_limits_at=\"everywhere\""}), InputError);
+}
+
 }  // namespace
 }  // namespace motopt::problem

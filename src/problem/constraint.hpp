@@ -9,6 +9,7 @@
 
 #include "problem/criterion.hpp"
 #include "problem/instant.hpp"
+#include "trajectory/bspline.hpp"
 
 namespace motopt::problem {
 
@@ -33,6 +34,21 @@ struct Row {
   // A row that sums shares over the instants, such as an energy budget: its family's
   // integral_term gives its value and derivatives (instant is then −1; it touches every parameter).
   bool integral = false;
+  // A row linear in x (parameter_rows): Σ coefficient · x[column] over x_terms; instant is −1.
+  // `per_tf`: the row is the family's quantity times tf, so its violation divided by tf is in the
+  // family's unit.
+  std::vector<std::pair<int, double>> x_terms = {};
+  bool per_tf = false;
+  bool on_parameters() const { return !x_terms.empty(); }
+};
+
+/// Where the spline's parameters sit in x, for rows on them: joint j's parameter l is x[j·np + l],
+/// tf is x[tf_column] (−1 when tf is fixed, at tf_fixed).
+struct ParameterLayout {
+  const trajectory::PointToPointSpline& spline;
+  int np = 0;
+  int tf_column = -1;
+  double tf_fixed = 0.0;
 };
 
 /// Joint ranges imposed by families (rad): they bound the spline's end parameters and clamp the
@@ -61,6 +77,13 @@ class ConstraintFamily {
   /// kDynamics rows: multiplier l times the row's y, z and curvatures, added into w.
   virtual void add_dynamics_weights(const Row& /*r*/, const InstantState& /*st*/, double /*l*/, DynamicsWeights& /*w*/) const {}
   virtual void restrict_joints(JointRanges& /*ranges*/) const {}
+  /// Rows linear in the spline parameters and tf (Row::x_terms), such as limits on the control
+  /// points, which hold at every t by the convex hull.
+  virtual void parameter_rows(const ParameterLayout& /*layout*/, std::vector<Row>& /*rows*/) const {}
+  /// The rows the dense check evaluates at its samples: the path rows, and for a family that holds
+  /// its limits on the control points instead, the same quantities at the instant (a check of the
+  /// convex-hull argument).
+  virtual void check_rows(int instant, bool at_end, std::vector<Row>& rows) const { path_rows(instant, at_end, rows); }
   /// Rows that are sums over instants (Row::integral): added once to the layout, with their value
   /// and derivatives those of a criterion-shaped term.
   virtual void integral_rows(std::vector<Row>& /*rows*/) const {}

@@ -156,6 +156,7 @@ void MotionProblem::build_rows() {
     for (int inst : constraint_instant_) families_[f]->path_rows(inst, at_end(inst), rows_);
     families_[f]->point_rows(instant_of, rows_);
     families_[f]->integral_rows(rows_);
+    families_[f]->parameter_rows(ParameterLayout{spline_, spline_.num_params(), c_.tf_free ? n_ - 1 : -1, c_.tf}, rows_);
     for (size_t r = first; r < rows_.size(); ++r) rows_[r].family = static_cast<int>(f);
   }
   for (Row& r : rows_) {
@@ -175,12 +176,17 @@ void MotionProblem::build_rows() {
         if (term.has_share(info(static_cast<int>(i)))) rows_at_instant_[i].push_back(static_cast<int>(r));
       continue;
     }
+    if (rows_[r].on_parameters()) continue;  // at no instant
     rows_at_instant_[rows_[r].instant].push_back(static_cast<int>(r));
     if (rows_[r].instant2 >= 0) rows_at_instant_[rows_[r].instant2].push_back(static_cast<int>(r));
   }
   nnz_ = 0;
   for (Row& r : rows_) {
     r.jac_begin = nnz_;
+    if (r.on_parameters()) {
+      nnz_ += static_cast<int>(r.x_terms.size());
+      continue;
+    }
     const int live = r.integral        ? spline_.num_params()
                      : r.instant2 < 0 ? instants_[r.instant].w.count
                                       : static_cast<int>(r.live2.size());
@@ -231,6 +237,10 @@ void MotionProblem::jacobian_structure(int* rows, int* cols) const {
   for (size_t i = 0; i < rows_.size(); ++i) {
     const Row& r = rows_[i];
     int e = r.jac_begin;
+    if (r.on_parameters()) {
+      for (const auto& [col, coefficient] : r.x_terms) rows[e] = static_cast<int>(i), cols[e++] = col;
+      continue;
+    }
     if (r.integral) {  // every parameter
       for (int j : r.joints)
         for (int l = 0; l < np; ++l) rows[e] = static_cast<int>(i), cols[e++] = j * np + l;
@@ -338,6 +348,11 @@ void MotionProblem::constraints(const double* x, double* g) {
   Stopwatch sw(eval_seconds_);
   for (size_t i = 0; i < rows_.size(); ++i) {
     const Row& r = rows_[i];
+    if (r.on_parameters()) {
+      g[i] = 0.0;
+      for (const auto& [col, coefficient] : r.x_terms) g[i] += coefficient * x[col];
+      continue;
+    }
     if (r.integral) {
       const Criterion& term = *integral_term(r);
       g[i] = term.value(instants_, quad_weight_, tf(x)) + term.tf_term(tf(x));
@@ -355,6 +370,11 @@ void MotionProblem::jacobian(const double* x, double* values) {
   Scratch& s = scratch_[0];
   const Eigen::VectorXd &cq = s.cq, &cqd = s.cqd, &cqdd = s.cqdd;
   for (const Row& r : rows_) {
+    if (r.on_parameters()) {
+      int e = r.jac_begin;
+      for (const auto& [col, coefficient] : r.x_terms) values[e++] = coefficient;
+      continue;
+    }
     if (r.integral) {
       integral_row_gradient(r, tf_now, s, values + r.jac_begin);
       continue;
@@ -641,7 +661,8 @@ Violations MotionProblem::violations(const double* x, double rate) {
   for (size_t i = 0; i < rows_.size(); ++i) {
     const int f = rows_[i].family;
     present[f] = 1;
-    at_instants[f] = std::max(at_instants[f], violation(g[i], rows_[i].lo, rows_[i].hi));
+    const double v = violation(g[i], rows_[i].lo, rows_[i].hi);
+    at_instants[f] = std::max(at_instants[f], rows_[i].per_tf ? v / tf(x) : v);
     dense[f] = std::max(dense[f], at_instants[f]);  // point rows: the instant value
   }
   // Path families on a dense grid: the same rows at a scratch instant.
@@ -663,7 +684,7 @@ Violations MotionProblem::violations(const double* x, double rate) {
   const int template_instant = std::min<int>(1, static_cast<int>(instants_.size()) - 1);
   for (size_t f = 0; f < count; ++f) {
     const size_t first = rows.size();
-    families_[f]->path_rows(template_instant, at_end(template_instant), rows);
+    families_[f]->check_rows(template_instant, at_end(template_instant), rows);
     for (size_t r = first; r < rows.size(); ++r) rows[r].family = static_cast<int>(f);
   }
   for (int i = 0; i < samples; ++i) {

@@ -22,6 +22,15 @@ int PointToPointSpline::param_of_coefficient(int i) const {
   return i - 2;                           // c_4.. → p_1..
 }
 
+std::vector<PointToPointSpline::DerivativePoint> PointToPointSpline::derivative_points() const {
+  std::vector<DerivativePoint> out;
+  for (int i = 0; i + 1 < npj_; ++i) {
+    const int from = param_of_coefficient(i), to = param_of_coefficient(i + 1);
+    if (from != to) out.push_back({from, to, 3.0 / (knots_[i + 4] - knots_[i + 1])});
+  }
+  return out;
+}
+
 void PointToPointSpline::basis(double s, int& first, std::array<double, 4>& B, std::array<double, 4>& dB,
                                std::array<double, 4>& ddB) const {
   s = std::clamp(s, 0.0, 1.0);

@@ -38,6 +38,15 @@ class PointToPointSpline {
   void basis(double s, int& first, std::array<double, 4>& B, std::array<double, 4>& dB,
              std::array<double, 4>& ddB) const;
 
+  /// q'(s) is a quadratic B-spline with control points Q_i = 3 (c_{i+1} − c_i) / (u_{i+4} − u_{i+1})
+  /// (u the knots), so by the convex hull |q'(s)| ≤ max_i |Q_i| at every s. Each Q_i that is not
+  /// identically zero (the repeated end coefficients give zeros) is scale · (p[to] − p[from]).
+  struct DerivativePoint {
+    int from = 0, to = 0;
+    double scale = 0.0;
+  };
+  std::vector<DerivativePoint> derivative_points() const;
+
   /// Evaluates q, q̇, q̈ at t for parameters P (num_params × nq, column j = joint j) and duration tf.
   void evaluate(const Eigen::MatrixXd& P, double tf, double t, Eigen::Ref<Eigen::VectorXd> q,
                 Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> qdd) const;

@@ -29,7 +29,10 @@ class JointLimits final : public ConstraintFamily {
   }
   Curvature curvature() const override { return Curvature::kNone; }
   void path_rows(int instant, bool at_end, std::vector<Row>& rows) const override {
-    if (!enabled_ || hull_ || at_end) return;  // q = q_init / q_final there, held by the variable bounds
+    if (!hull_) check_rows(instant, at_end, rows);
+  }
+  void check_rows(int instant, bool at_end, std::vector<Row>& rows) const override {
+    if (!enabled_ || at_end) return;  // q = q_init / q_final there, held by the variable bounds
     for (int j = 0; j < nq_; ++j)
       if (std::isfinite(q_lo_[j]) || std::isfinite(q_hi_[j])) {
         Row r;
