@@ -52,68 +52,8 @@ std::string case_name(const KinematicsCase& c) {
   return n;
 }
 
-/// A tree of nq revolute joints: each body hangs from a uniformly drawn earlier body or the root,
-/// with a random joint placement (rotation, offset ≤ 0.5 m per axis), a random unit axis, a random
-/// inertia, and a link frame placed at random in it; a root link frame stays on the root body.
-/// Half the joints are limited to a random range, the others unlimited.
-Model random_tree(unsigned seed, int nq) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const auto unit = [&] {
-    Vector3 x;
-    do x = Vector3(u(rng), u(rng), u(rng));
-    while (x.norm() < 0.1);
-    return Vector3(x.normalized());
-  };
-  const auto pose = [&] {
-    return Pose{Eigen::AngleAxisd(std::numbers::pi * u(rng), unit()).toRotationMatrix(),
-                0.5 * Vector3(u(rng), u(rng), u(rng))};
-  };
-  Model m;
-  m.name = "random_tree";
-  m.nq = nq;
-  m.root_link = "root";
-  m.root_inertia = {1.0, Vector3::Zero(), 0.01 * Matrix3::Identity()};
-  const double inf = std::numeric_limits<double>::infinity();
-  m.q_min.resize(nq), m.q_max.resize(nq), m.qd_max.setConstant(nq, inf), m.effort.setConstant(nq, inf);
-  m.ud.setZero(nq), m.uv.setZero(nq);
-  m.links.push_back({"root", -1, Pose::identity(), ""});
-  for (int k = 0; k < nq; ++k) {
-    m.joint_names.push_back("j" + std::to_string(k));
-    m.urdf_joint_order.push_back(k);
-    m.parent.push_back(std::uniform_int_distribution<int>(-1, k - 1)(rng));
-    m.X_parent_joint.push_back(pose());
-    m.axis.push_back(unit());
-    m.reversed.push_back(false);
-    Matrix3 A;
-    for (int e = 0; e < 9; ++e) A(e / 3, e % 3) = 0.1 * u(rng);
-    m.inertia.push_back({0.5 + 0.5 * (u(rng) + 1.0), 0.2 * Vector3(u(rng), u(rng), u(rng)),
-                         A * A.transpose() + 0.01 * Matrix3::Identity()});
-    if (k % 2 == 0) {
-      m.q_min[k] = -2.0 + 0.5 * u(rng), m.q_max[k] = 2.0 + 0.5 * u(rng);
-    } else {
-      m.q_min[k] = -inf, m.q_max[k] = inf;
-    }
-    const int body_parent = m.parent[k];
-    m.links.push_back({"l" + std::to_string(k), k, pose(), body_parent < 0 ? "root" : "l" + std::to_string(body_parent)});
-  }
-  for (int i = 0; i < static_cast<int>(m.links.size()); ++i) m.link_by_name[m.links[i].name] = i;
-  for (int k = 0; k < nq; ++k) m.joint_by_name[m.joint_names[k]] = k;
-  m.support.assign(nq, {});
-  m.subtree.assign(nq, {});
-  m.related.setConstant(nq, nq, false);
-  for (int k = 0; k < nq; ++k) {
-    for (int a = k; a >= 0; a = m.parent[a]) m.support[k].insert(m.support[k].begin(), a);
-    for (int a : m.support[k]) {
-      m.subtree[a].push_back(k);
-      m.related(a, k) = m.related(k, a) = true;
-    }
-  }
-  return m;
-}
-
 Model load_case(const KinematicsCase& c) {
-  if (c.urdf.empty()) return random_tree(c.seed, c.nq);
+  if (c.urdf.empty()) return test::random_tree(c.seed, c.nq);
   return load_model(test::robot_path(c.urdf), c.root.empty() ? std::nullopt : std::optional<std::string>(c.root));
 }
 
