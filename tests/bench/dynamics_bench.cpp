@@ -1,11 +1,15 @@
 // Cost of the dynamics on HRP-2 rooted at the right foot (the kick's support), at one random state:
-// RNEA, its analytic derivatives, and the central finite differences they replace.
+// RNEA, its analytic derivatives, and the central finite differences they replace; the q-columns of
+// the state Hessian of yᵀu + zᵀW in closed form and by the forward differences they replace.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "../test_util.hpp"
 #include "dynamics/rnea.hpp"
+#include "dynamics/rnea_second_order.hpp"
 
 namespace motopt {
 namespace {
@@ -107,6 +111,63 @@ void BM_FiniteDifferenceDerivatives(benchmark::State& bench) {
   }
 }
 BENCHMARK(BM_FiniteDifferenceDerivatives);
+
+/// Weights y ∈ [−1, 1] per joint, z ∈ [−1, 1]⁶, after rnea_derivatives at the state.
+struct Hrp2WithWeights : Hrp2AtRandomState {
+  Hrp2WithWeights() : y(model.nq), out(3 * model.nq, model.nq) {
+    std::mt19937 rng(2025);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < model.nq; ++k) y[k] = u(rng);
+    for (int k = 0; k < 6; ++k) z[k] = u(rng);
+    dynamics::rnea_derivatives(model, data, friction, state.q, state.qd, state.qdd);
+  }
+  Eigen::VectorXd y;
+  Vector6 z;
+  Eigen::MatrixXd out;  // 3nq × nq
+};
+
+/// ∂²(yᵀu + zᵀW)/∂q∂(q, q̇, q̈) in closed form (rnea_vjp_q_jacobian), from the state's rnea_derivatives.
+void BM_VjpQJacobianClosedForm(benchmark::State& bench) {
+  Hrp2WithWeights h;
+  dynamics::SecondOrderWorkspace ws(h.model);
+  for (auto _ : bench) {
+    dynamics::rnea_vjp_q_jacobian(h.model, h.data, h.y, h.z, ws, h.out);
+    benchmark::DoNotOptimize(h.out.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_VjpQJacobianClosedForm)->Unit(benchmark::kMicrosecond);
+
+/// The same 3nq × nq block as lagrangian_hessian has got it so far: forward differences of rnea_vjp
+/// along each q_d, the first from a full rnea_derivatives, the others from rnea_derivatives_update
+/// (q_{d−1} back, q_d moved, without matrices); the base gradient from the state's data.
+void BM_VjpQJacobianForwardDifferences(benchmark::State& bench) {
+  Hrp2WithWeights h;
+  const int n = h.model.nq;
+  dynamics::Data walk(h.model);
+  walk.keep_body_inertias = true;
+  Eigen::VectorXd g0(3 * n), g1(3 * n), q = h.state.q;
+  for (auto _ : bench) {
+    dynamics::rnea_vjp(h.model, h.data, h.friction, h.state.qd, h.y, h.z, g0.data(), g0.data() + n, g0.data() + 2 * n);
+    for (int d = 0; d < n; ++d) {
+      const double step = 1.4901161193847656e-08 * std::max(1.0, std::abs(h.state.q[d]));
+      q[d] = h.state.q[d] + step;
+      if (d == 0) {
+        dynamics::rnea_derivatives(h.model, walk, h.friction, q, h.state.qd, h.state.qdd);
+      } else {
+        q[d - 1] = h.state.q[d - 1];
+        const int changed[2] = {d - 1, d};
+        dynamics::rnea_derivatives_update(h.model, walk, h.friction, q, h.state.qd, h.state.qdd, changed, false);
+      }
+      dynamics::rnea_vjp(h.model, walk, h.friction, h.state.qd, h.y, h.z, g1.data(), g1.data() + n, g1.data() + 2 * n);
+      h.out.col(d) = (g1 - g0) / step;
+    }
+    q[n - 1] = h.state.q[n - 1];
+    benchmark::DoNotOptimize(h.out.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_VjpQJacobianForwardDifferences)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace motopt
