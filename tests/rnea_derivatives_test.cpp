@@ -183,6 +183,34 @@ TEST_P(RneaDerivatives, UpdateAfterChangedJointsIsBitwiseAFullEvaluation) {
   }
 }
 
+TEST_P(RneaDerivatives, KinematicsUpdateAfterChangedJointsIsBitwiseAFullPass) {
+  // The Hessian's differences of the kinematic rows walk q with forward_kinematics_update; poses,
+  // axes and body velocities must be exactly those of a full forward_kinematics, and those of rnea.
+  const Model model = load_param_model(GetParam());
+  const JointFriction fr = friction_on_every_joint(model);
+  Data full(model), walk(model), dyn(model);
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> step(-0.3, 0.3);
+  const auto st = test::random_state(model, rng);
+  Eigen::VectorXd q = st.q;
+  dynamics::forward_kinematics(model, walk, q, st.qd);
+  for (int d = 0; d < model.nq; d += 2) {  // q_{d−2} back, q_d moved
+    if (d > 1) q[d - 2] = st.q[d - 2];
+    q[d] = st.q[d] + step(rng);
+    const int changed[2] = {d - 2, d};
+    dynamics::forward_kinematics_update(model, walk, q, st.qd, std::span<const int>(changed).subspan(d < 2 ? 1 : 0));
+    dynamics::forward_kinematics(model, full, q, st.qd);
+    dynamics::rnea(model, dyn, fr, q, st.qd, st.qdd);
+    for (int k = 0; k < model.nq; ++k)
+      for (const Data* other : {&full, &dyn}) {
+        ASSERT_TRUE((walk.X_W_body[k].R.array() == other->X_W_body[k].R.array()).all()) << "body " << k << ", joint " << d;
+        ASSERT_TRUE((walk.X_W_body[k].p.array() == other->X_W_body[k].p.array()).all()) << "body " << k << ", joint " << d;
+        ASSERT_TRUE((walk.S[k].array() == other->S[k].array()).all()) << "body " << k << ", joint " << d;
+        ASSERT_TRUE((walk.v[k].array() == other->v[k].array()).all()) << "body " << k << ", joint " << d;
+      }
+  }
+}
+
 TEST_P(RneaDerivatives, VjpIsTheTransposedMatricesTimesTheWeights) {
   // rnea_vjp against dtau_*ᵀ y + dwrench_*ᵀ z from the matrices, after a full call and after an
   // update without the matrices (which must give rnea_vjp bitwise what a full call gives).

@@ -76,6 +76,14 @@ inline void place_body(const Model& model, Data& d, int k, double q_k) {
   d.S[k].tail<3>() = d.X_W_body[k].p.cross(w);  // axis through the joint origin: v_Wo = p × ω
 }
 
+/// place_body and body k's velocity, as forward_body computes it (its parent's already done).
+inline void place_and_move_body(const Model& model, Data& d, int k, double q_k, double qd_k) {
+  place_body(model, d, k, q_k);
+  const int p = model.parent[k];
+  const Vector6 v_p = p < 0 ? Vector6::Zero() : d.v[p];
+  d.v[k] = v_p + d.S[k] * qd_k;
+}
+
 /// Forward pass of body k (its parent's already done), shared by rnea, rnea_derivatives and
 /// rnea_derivatives_update; fills the body force f_k and starts the composite F_k = f_k. With
 /// `keep_inertia`, also starts Ic_k and Bc_k with body k's own 6×6 inertia in W and B_k, and keeps
@@ -202,6 +210,22 @@ void forward_pass(const Model& model, Data& d, const Eigen::Ref<const Eigen::Vec
 
 void forward_kinematics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q) {
   for (int k = 0; k < model.nq; ++k) place_body(model, d, k, q[k]);
+}
+
+void forward_kinematics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                        const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  for (int k = 0; k < model.nq; ++k) place_and_move_body(model, d, k, q[k], qd[k]);
+}
+
+void forward_kinematics_update(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                               const Eigen::Ref<const Eigen::VectorXd>& qd, std::span<const int> changed) {
+  std::fill(d.moved.begin(), d.moved.end(), 0);
+  for (int c : changed) d.moved[c] = 1;
+  for (int k = 0; k < model.nq; ++k) {
+    const int p = model.parent[k];
+    if (p >= 0 && d.moved[p]) d.moved[k] = 1;
+    if (d.moved[k]) place_and_move_body(model, d, k, q[k], qd[k]);
+  }
 }
 
 void rnea(const Model& model, Data& d, const JointFriction& fr, const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -12,6 +12,16 @@ namespace motopt::dynamics {
 /// Forward kinematics: data.X_W_body and data.S from q (model order, rad).
 void forward_kinematics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q);
 
+/// forward_kinematics plus the body velocities data.v = Σ_{k ≼ i} S_k q̇_k (what the kinematic rows
+/// read, point_velocity among them); nothing else of data changes.
+void forward_kinematics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                        const Eigen::Ref<const Eigen::VectorXd>& qd);
+
+/// The same for `data` that holds it (or a full rnea) at the same qd and a q differing only in the
+/// joints `changed`: redoes the bodies at or below them, bitwise a full call. Uses data.moved.
+void forward_kinematics_update(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                               const Eigen::Ref<const Eigen::VectorXd>& qd, std::span<const int> changed);
+
 /// Eq. (11)–(12): fills data.tau_rigid (um), data.tau (u) and data.base_wrench for the motion
 /// (q, qd, qdd) (rad, rad/s, rad/s²). The base wrench includes the root body's own weight.
 void rnea(const Model& model, Data& data, const JointFriction& friction,
