@@ -2,15 +2,15 @@
 
 namespace motopt::dynamics {
 
-SecondOrderWorkspace::SecondOrderWorkspace(const Model& model)
-    : P(model.nq, Vector6::Zero()),
-      sigma(model.nq, Vector6::Zero()),
-      A(model.nq, Vector6::Zero()),
-      B(model.nq, Vector6::Zero()),
-      U(model.nq, Vector6::Zero()),
-      V(model.nq, Vector6::Zero()),
-      W(model.nq, Vector6::Zero()),
-      Q(model.nq, Matrix6::Zero()) {}
+SecondOrderWorkspace::SecondOrderWorkspace(int nq)
+    : P(nq, Vector6::Zero()),
+      sigma(nq, Vector6::Zero()),
+      A(nq, Vector6::Zero()),
+      B(nq, Vector6::Zero()),
+      U(nq, Vector6::Zero()),
+      V(nq, Vector6::Zero()),
+      W(nq, Vector6::Zero()),
+      Q(nq, Matrix6::Zero()) {}
 
 namespace {
 

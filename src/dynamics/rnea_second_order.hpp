@@ -26,10 +26,11 @@
 
 namespace motopt::dynamics {
 
-/// Workspace of rnea_vjp_q_jacobian, sized once from the Model (nq entries each); what it holds
+/// Workspace of rnea_vjp_q_jacobian, sized once for the model (nq entries each); what it holds
 /// between calls means nothing.
 struct SecondOrderWorkspace {
-  explicit SecondOrderWorkspace(const Model& model);
+  explicit SecondOrderWorkspace(int nq);
+  explicit SecondOrderWorkspace(const Model& model) : SecondOrderWorkspace(model.nq) {}
   std::vector<Vector6> P, sigma;      // P_j = Y_{λ(j)}, σ_j = S_j × P_j
   std::vector<Vector6> A, B;          // rnea_vjp's subtree sums Σ y_i Ic_i S_i, Σ y_i Bc_iᵀ S_i
   std::vector<Vector6> U, V, W;       // the tangents above
