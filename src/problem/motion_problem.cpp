@@ -9,6 +9,7 @@
 #include <omp.h>
 
 #include "dynamics/rnea.hpp"
+#include "dynamics/rnea_second_order.hpp"
 #include "model/clock.hpp"
 #include "model/errors.hpp"
 #include "problem/criteria/energy.hpp"
@@ -49,13 +50,14 @@ MotionProblem::Scratch::Scratch(int nq)
       g(Eigen::VectorXd::Zero(3 * nq)),
       g0(Eigen::VectorXd::Zero(3 * nq)),
       g1(Eigen::VectorXd::Zero(3 * nq)),
-      J(Eigen::MatrixXd::Zero(nq + 6, 2 * nq)),
-      JtD(Eigen::MatrixXd::Zero(2 * nq, nq + 6)),
-      Hv(Eigen::MatrixXd::Zero(nq, nq)) {
-  for (DynamicsWeights* w : {&dw, &dwf}) {
-    w->y.setZero(nq), w->d2u.setZero(nq);
-    w->z.setZero(), w->d2W.setZero();
-  }
+      J(Eigen::MatrixXd::Zero(nq + 6, 3 * nq)),
+      JtD(Eigen::MatrixXd::Zero(3 * nq, nq + 6)),
+      Hv(Eigen::MatrixXd::Zero(nq, nq)),
+      second_order(nq),
+      moves(nq, 0) {
+  dw.y.setZero(nq), dw.d2u.setZero(nq);
+  dw.z.setZero(), dw.d2W.setZero();
+  directions.reserve(nq);
 }
 
 namespace {
@@ -95,7 +97,6 @@ MotionProblem::MotionProblem(const Case& c, const Model& model)
   threads_ = std::max(1, c.solver.threads);
   scratch_.assign(threads_, Scratch(nq));
   hess_states_.assign(threads_, InstantState(model_));
-  for (InstantState& st : hess_states_) st.data.keep_body_inertias = true;  // for rnea_derivatives_update
   hess_sA_.resize(3 * nq, nq * 4);
   integral_grad_.resize(n_);
   build_instants();
@@ -477,20 +478,13 @@ void MotionProblem::instant_dynamics_weights(int i, const InstantState& st, doub
   });
 }
 
-void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                           const double* lambda, DynamicsWeights& dw, Scratch& s, double* out) const {
-  const int nq = model_.nq;
-  // The rows through u and W, and the criterion: y·∂u/∂s + z·∂W/∂s (rnea_vjp), plus the explicit
-  // q̇ term of u·q̇ (eq. 20).
-  instant_dynamics_weights(i, st, tf_now, sigma, lambda, dw);
-  dynamics::rnea_vjp(model_, st.data, friction_, st.qd, dw.y, dw.z, out, out + nq, out + 2 * nq);
-  if (dw.u_qd != 0.0)
-    for (int j = 0; j < nq; ++j) out[nq + j] += dw.u_qd * st.data.tau[j];
+void MotionProblem::kinematic_state_gradient(int i, InstantState& st, double tf_now, double sigma,
+                                             const double* lambda, Scratch& s, double* out) const {
+  Eigen::Map<Eigen::VectorXd>(out, 3 * model_.nq).setZero();
   if (sigma != 0.0 && criterion_->has_share(info(i)) && criterion_->curvature() == Curvature::kState)
     criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
   if (!lambda) return;
   for_each_row_at(i, lambda, [&](const Row& row, double l) {
-    // kDynamics rows are in dw (their explicit q̇ terms are constant); kNone rows have constant gradients.
     if (row.integral) {
       const Criterion& term = *integral_term(row);
       if (term.curvature() == Curvature::kState) term.add_share_gradient(info(i), st, tf_now, l, s.rows, out);
@@ -498,6 +492,25 @@ void MotionProblem::hessian_state_gradient(int i, InstantState& st, double tf_no
     }
     if (families_[row.family]->curvature() == Curvature::kState) add_row_state_gradient(row, st, l, s, out);
   });
+}
+
+int MotionProblem::kinematic_directions(int i, double sigma, const double* lambda, Scratch& s) const {
+  const int nq = model_.nq;
+  bool all = sigma != 0.0 && criterion_->has_share(info(i)) && criterion_->curvature() == Curvature::kState;
+  std::fill(s.moves.begin(), s.moves.end(), 0);
+  if (lambda && !all)
+    for_each_row_at(i, lambda, [&](const Row& row, double) {
+      if (row.integral) {
+        all = all || integral_term(row)->curvature() == Curvature::kState;
+        return;
+      }
+      if (families_[row.family]->curvature() == Curvature::kState)
+        for (int j : row.joints) s.moves[j] = 1;  // a row moves only with the joints of its gradient
+    });
+  s.directions.clear();
+  for (int j = 0; j < nq; ++j)
+    if (all || s.moves[j]) s.directions.push_back(j);
+  return static_cast<int>(s.directions.size());
 }
 
 void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
@@ -512,14 +525,15 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
 
   // Spline parameters (eq. 10): instant i's state is linear in its live parameters, so
   //   ∂²L/∂p² = Σ_i A_iᵀ (∂²ℓ_i/∂s²) A_i,   s = (q, q̇, q̈) at instant i,
-  // with A_i the 3nq × (live parameters) weights. The q columns of ∂²ℓ_i/∂s² by forward differences
-  // of the analytic state gradient along q (nq dynamics evaluations per instant instead of one per
-  // live parameter, 4nq; each an rnea_derivatives_update of what q_d moves, contracted by
-  // hessian_state_gradient without the derivative matrices); the (q̇, q̈) rows of the q columns give the q̇ and q̈ columns' q rows by
-  // symmetry; the (q̇, q̈)–(q̇, q̈) block in closed form. Every row and the criterion depend on
-  // (q̇, q̈) only through u, the base wrench W and q̇ itself, at most quadratically with diagonal
-  // curvature (instant_dynamics_weights), u and W are linear in q̈ and quadratic in q̇
-  // (velocity_hessian), so with J = ∂(u, W)/∂(q̇, q̈) and y = ∂ℓ/∂u, z = ∂ℓ/∂W:
+  // with A_i the 3nq × (live parameters) weights. Every row and the criterion depend on the state
+  // through u, the base wrench W and q̇ itself, at most quadratically with diagonal curvature
+  // (kDynamics: instant_dynamics_weights), or are kinematic (kState), or linear. So with
+  // J = ∂(u, W)/∂s and y = ∂ℓ/∂u, z = ∂ℓ/∂W:
+  //   ∂²ℓ/∂s∂q = ∂²(yᵀu + zᵀW)/∂s∂q (y, z fixed: rnea_vjp_q_jacobian) + Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J_q
+  //              + [0; u_qd ∂u/∂q; 0] (the u·q̇ of eq. 20) + the kState terms by forward differences
+  //              of their gradient along the joints they depend on (kinematics only);
+  // the (q̇, q̈) rows of the q columns give the q̇ and q̈ columns' q rows by symmetry; and, u and W
+  // being linear in q̈ and quadratic in q̇ (velocity_hessian),
   //   ∂²ℓ/∂(q̇, q̈)² = Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J + (∂²ℓ/∂u∂q̇ terms) + [∂²(yᵀu + zᵀW)/∂q̇², 0; 0, 0].
   // Each instant's ∂²ℓ_i/∂s² is computed by one thread into its own matrix, and the sum over the
   // instants is taken in instant order afterwards: the Hessian is bitwise the same whatever the
@@ -532,46 +546,58 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     Scratch& s = scratch_[t];
     Eigen::VectorXd &g0 = s.g0, &g1 = s.g1;
     Eigen::MatrixXd &J = s.J, &JtD = s.JtD, &Hv = s.Hv;
-    DynamicsWeights &dw = s.dw, &dwf = s.dwf;
+    DynamicsWeights& dw = s.dw;
     Eigen::MatrixXd& Hs = hess_state_[i];
     Hs.resize(3 * nq, 3 * nq);
     InstantState& base = instants_[i];
-    // dw: the weights at the instant's state, kept for the (q̇, q̈) block below; dwf: at the differenced states.
-    hessian_state_gradient(i, base, tf0, sigma, lambda, dw, s, g0.data());
-    st.s = base.s;
-    st.w = base.w;
-    st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
-    for (int d = 0; d < nq; ++d) {
-      const double h = kRelStep * std::max(1.0, std::abs(base.q[d]));
-      st.q[d] = base.q[d] + h;
-      if (d == 0) {
-        compute(st, true);
-      } else {  // from the previous column's state: q_{d−1} back, q_d moved (bitwise a full compute)
-        st.q[d - 1] = base.q[d - 1];
-        const int changed[2] = {d - 1, d};
-        dynamics::rnea_derivatives_update(model_, st.data, friction_, st.q, st.qd, st.qdd, changed, false);
+    const dynamics::Data& dd = base.data;
+    instant_dynamics_weights(i, base, tf0, sigma, lambda, dw);
+    J.topLeftCorner(nq, nq) = dd.dtau_dq, J.block(0, nq, nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
+    J.bottomLeftCorner(6, nq) = dd.dwrench_dq, J.block(nq, nq, 6, nq) = dd.dwrench_dqd;
+    J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;
+    JtD.leftCols(nq).noalias() = J.topRows(nq).transpose() * dw.d2u.asDiagonal();
+    JtD.rightCols(6).noalias() = J.bottomRows(6).transpose() * dw.d2W.asDiagonal();
+
+    // The q columns: through u and W in closed form.
+    auto Hq = Hs.leftCols(nq);
+    dynamics::rnea_vjp_q_jacobian(model_, dd, dw.y, dw.z, s.second_order, Hq);
+    Hq.noalias() += JtD * J.leftCols(nq);
+    if (dw.u_qd != 0.0) Hq.middleRows(nq, nq) += dw.u_qd * dd.dtau_dq;  // ∂²(u_qd u·q̇)/∂q̇∂q
+    // The kState terms: forward differences of their gradient along each joint they depend on, each
+    // moved state from the previous one by forward_kinematics_update (q_prev back, q_d moved).
+    if (kinematic_directions(i, sigma, lambda, s) > 0) {
+      kinematic_state_gradient(i, base, tf0, sigma, lambda, s, g0.data());
+      st.s = base.s;
+      st.w = base.w;
+      st.q = base.q, st.qd = base.qd, st.qdd = base.qdd;
+      int prev = -1;
+      for (int d : s.directions) {
+        const double h = kRelStep * std::max(1.0, std::abs(base.q[d]));
+        st.q[d] = base.q[d] + h;
+        if (prev < 0) {
+          dynamics::forward_kinematics(model_, st.data, st.q, st.qd);
+        } else {
+          st.q[prev] = base.q[prev];
+          const int changed[2] = {prev, d};
+          dynamics::forward_kinematics_update(model_, st.data, st.q, st.qd, changed);
+        }
+        kinematic_state_gradient(i, st, tf0, sigma, lambda, s, g1.data());
+        Hq.col(d) += (g1 - g0) / h;
+        prev = d;
       }
-      hessian_state_gradient(i, st, tf0, sigma, lambda, dwf, s, g1.data());
-      Hs.col(d) = (g1 - g0) / h;
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
     // The (q̇, q̈) block.
-    auto& dd = base.data;
-    J.topLeftCorner(nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
-    J.bottomLeftCorner(6, nq) = dd.dwrench_dqd, J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;
     auto V = Hs.bottomRightCorner(2 * nq, 2 * nq);
-    JtD.leftCols(nq).noalias() = J.topRows(nq).transpose() * dw.d2u.asDiagonal();
-    JtD.rightCols(6).noalias() = J.bottomRows(6).transpose() * dw.d2W.asDiagonal();
-    V.noalias() = JtD.leftCols(nq) * J.topRows(nq);
-    V.noalias() += JtD.rightCols(6) * J.bottomRows(6);
+    V.noalias() = JtD.bottomRows(2 * nq) * J.rightCols(2 * nq);
     if (dw.u_qd != 0.0) {  // ∂²ℓ/∂u_j∂q̇_j = u_qd (the mechanical power u·q̇ of eq. 20)
       V.topLeftCorner(nq, nq) += dw.u_qd * (dd.dtau_dqd + dd.dtau_dqd.transpose());
       V.bottomLeftCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;  // symmetric
       V.topRightCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;
     }
-    dynamics::velocity_hessian(model_, dd, friction_, base.qd, dw.y, dw.z, Hv);
+    dynamics::velocity_hessian(model_, base.data, friction_, base.qd, dw.y, dw.z, Hv);
     V.topLeftCorner(nq, nq) += Hv;
-    for (int r = 0; r < nq; ++r)  // symmetrize the differenced q–q block
+    for (int r = 0; r < nq; ++r)  // symmetrize the q–q block (its differenced part)
       for (int c = 0; c < r; ++c) Hs(r, c) = Hs(c, r) = 0.5 * (Hs(r, c) + Hs(c, r));
   }
   Eigen::MatrixXd& H = hess_;

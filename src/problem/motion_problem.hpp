@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "dynamics/data.hpp"
+#include "dynamics/rnea_second_order.hpp"
 #include "model/model.hpp"
 #include "problem/case.hpp"
 #include "problem/constraint.hpp"
@@ -177,9 +178,12 @@ class MotionProblem {
     Eigen::VectorXd cq2, cqd2, cqdd2;        // the same at a two-instant row's second instant (jacobian)
     RowScratch rows;                         // the families' and the criterion's workspace
     Eigen::VectorXd g;                       // ∂ℓ_i/∂(q, q̇, q̈) (add_instant_lagrangian_gradient), 3nq
-    Eigen::VectorXd g0, g1;                  // Hessian: state gradients at the instant and at a moved q, 3nq
-    Eigen::MatrixXd J, JtD, Hv;              // Hessian: ∂(u, W)/∂(q̇, q̈), Jᵀ diag(∂²ℓ/∂(u, W)²), velocity_hessian
-    DynamicsWeights dw, dwf;                 // Hessian: weights at the instant and at a moved q
+    Eigen::VectorXd g0, g1;                  // Hessian: kinematic state gradients at the instant and at a moved q, 3nq
+    Eigen::MatrixXd J, JtD, Hv;              // Hessian: ∂(u, W)/∂(q, q̇, q̈), Jᵀ diag(∂²ℓ/∂(u, W)²), velocity_hessian
+    DynamicsWeights dw;                      // Hessian: the weights at the instant
+    dynamics::SecondOrderWorkspace second_order;  // Hessian: rnea_vjp_q_jacobian's
+    std::vector<char> moves;                 // Hessian: per joint, whether a kinematic row depends on it
+    std::vector<int> directions;             // Hessian: those joints, ascending
   };
   std::vector<Scratch> scratch_;             // one per thread (threads_); serial code uses scratch_[0]
   /// Calls f(row, l) for every row at instant i with a nonzero multiplier; l is the multiplier with
@@ -191,12 +195,14 @@ class MotionProblem {
   }
   /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
   void add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s, double* out) const;
-  /// instant_state_gradient by another route, for the Hessian's differences along q, so without the
-  /// terms constant in q (they cancel there: kNone rows, the actuator's q̇ term): the criterion
-  /// and the kDynamics rows as dynamics::rnea_vjp of instant_dynamics_weights, the kState rows and
-  /// criterion by their gradients. Reads no dtau_* matrix, so st may come from an update without them.
-  void hessian_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda,
-                              DynamicsWeights& dw, Scratch& s, double* out) const;
+  /// The part of instant i's state gradient the Hessian differences along q (3 nq values into out):
+  /// the kState criterion share and rows. Reads only st's kinematics (poses, axes, body
+  /// velocities: dynamics::forward_kinematics with q̇ is enough).
+  void kinematic_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
+                                double* out) const;
+  /// The joints the kState terms of kinematic_state_gradient depend on, ascending, into
+  /// s.directions (every joint with a kState criterion share or integral term at i); their number.
+  int kinematic_directions(int i, double sigma, const double* lambda, Scratch& s) const;
   /// out (n entries) += a state gradient g (3 nq, ∂/∂(q, q̇, q̈) at st) through the spline weights,
   /// and its tf entry through q̇ and q̈.
   void add_state_gradient_to_x(const InstantState& st, double tf, const Eigen::VectorXd& g, double* out) const;
