@@ -80,9 +80,15 @@ Model load_case_model(const problem::Case& c) {
 
 namespace {
 
+/// μ0 from a warm start with multipliers: a neighbour's optimum (a study's --warm-start) starts
+/// near its own barrier's end, 1e-6 (the median warm-started case of studies/knee.toml took 40
+/// iterations instead of 60 with 1e-4, to the same optima; README, "Measured"); the exact phase
+/// after L-BFGS starts from an iterate that is not optimal yet, 1e-4.
+constexpr double kMuInitNeighbour = 1e-6, kMuInitAfterLbfgs = 1e-4;
+
 /// One Ipopt run on `problem` from `warm` (or the case's initial point). Appends to result.log.
 Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::MotionProblem& problem, bool exact_hessian,
-                                         int max_iter, double tol, const std::optional<WarmStart>& warm,
+                                         int max_iter, double tol, const std::optional<WarmStart>& warm, double warm_mu_init,
                                          const SolveOptions& options, SolveResult& result, double t0) {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   Ipopt::OptionsList& o = *app->Options();
@@ -107,7 +113,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   o.SetNumericValue("max_cpu_time", c.solver.max_cpu_time);
   if (warm && !warm->z_L.empty()) {
     o.SetStringValue("warm_start_init_point", "yes");
-    o.SetNumericValue("mu_init", 1e-4);
+    o.SetNumericValue("mu_init", warm_mu_init);
   } else if (exact_hessian) {
     // A cold start with the exact Hessian: μ0 = 1e-2 rather than Ipopt's 0.1. Measured on the kick
     // and its sweeps (README, "Measured"): 0.1 and 3e-2 wander into higher optima, 3e-3 takes
@@ -158,18 +164,18 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
 
   Ipopt::ApplicationReturnStatus status;
   if (c.solver.hessian == "lbfgs" || c.solver.hessian == "exact") {
-    status = run_ipopt(c, problem, c.solver.hessian == "exact", c.solver.max_iter, c.solver.tol, options.warm_start, options, result, t0);
+    status = run_ipopt(c, problem, c.solver.hessian == "exact", c.solver.max_iter, c.solver.tol, options.warm_start, kMuInitNeighbour, options, result, t0);
   } else {
     // Phase 1: L-BFGS, cheap iterations, to the neighbourhood of a solution; phase 2: the exact
     // Hessian from there (with the multipliers) to meet the optimality conditions.
-    status = run_ipopt(c, problem, false, std::min(c.solver.max_iter, c.solver.lbfgs_iterations), c.solver.tol, options.warm_start, options,
+    status = run_ipopt(c, problem, false, std::min(c.solver.max_iter, c.solver.lbfgs_iterations), c.solver.tol, options.warm_start, kMuInitNeighbour, options,
                        result, t0);
     const bool phase1_done = status == Ipopt::Solve_Succeeded;
     const bool have_iterate = static_cast<int>(result.x.size()) == result.n;
     const bool stop = status == Ipopt::User_Requested_Stop;
     if (!phase1_done && !stop && have_iterate && result.iterations < c.solver.max_iter) {
       WarmStart ws{result.x, result.z_L, result.z_U, result.lambda};
-      status = run_ipopt(c, problem, true, c.solver.max_iter - result.iterations, c.solver.tol, ws, options, result, t0);
+      status = run_ipopt(c, problem, true, c.solver.max_iter - result.iterations, c.solver.tol, ws, kMuInitAfterLbfgs, options, result, t0);
     }
   }
   // Ipopt's error statuses (−10 and below) leave no usable iterate.
