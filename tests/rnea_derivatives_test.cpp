@@ -5,6 +5,7 @@
 
 #include "dynamics/rnea.hpp"
 #include "test_util.hpp"
+#include "velocity_hessian_reference.hpp"
 
 namespace motopt {
 namespace {
@@ -127,6 +128,43 @@ TEST_P(RneaDerivatives, VelocityHessianMatchesDifferencesOfTheVelocityGradient) 
       for (int j = 0; j < model.nq; ++j)
         ASSERT_NEAR(H(i, j), ref(i, j), kFdRelTol * scale)
             << "(" << model.joint_names[i] << ", " << model.joint_names[j] << ") state " << s;
+  }
+}
+
+/// velocity_hessian (subtree sums) against the former per-body loop over chain pairs, to rounding.
+void expect_velocity_hessian_matches_reference(const Model& model, const JointFriction& fr, unsigned seed,
+                                               const std::string& where) {
+  Data d(model);
+  test::VelocityHessianReferenceWorkspace ws(model);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> w(-1.0, 1.0);
+  for (int s = 0; s < 5; ++s) {
+    const auto st = test::random_state(model, rng);
+    Eigen::VectorXd y(model.nq);
+    Vector6 z;
+    for (int k = 0; k < model.nq; ++k) y[k] = w(rng);
+    for (int k = 0; k < 6; ++k) z[k] = w(rng);
+    dynamics::rnea(model, d, fr, st.q, st.qd, st.qdd);
+    Eigen::MatrixXd ref(model.nq, model.nq), H = Eigen::MatrixXd::Constant(model.nq, model.nq, 7.0);
+    test::velocity_hessian_reference(model, d, fr, st.qd, y, z, ws, ref);
+    dynamics::velocity_hessian(model, d, fr, st.qd, y, z, H);  // must overwrite every entry
+    const double scale = ref.cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE((H - ref).cwiseAbs().maxCoeff(), 1e-12 * scale) << where << " state " << s;
+    EXPECT_EQ((H - H.transpose()).cwiseAbs().maxCoeff(), 0.0) << where;
+  }
+}
+
+TEST_P(RneaDerivatives, VelocityHessianMatchesThePerBodyChainLoop) {
+  const Model model = load_param_model(GetParam());
+  expect_velocity_hessian_matches_reference(model, friction_on_every_joint(model), 9, GetParam().urdf);
+}
+
+TEST(RneaDerivativesRandomTrees, VelocityHessianMatchesThePerBodyChainLoop) {
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const Model model = test::random_tree(seed, 1 + static_cast<int>(seed * 7 % 40));
+    expect_velocity_hessian_matches_reference(model, friction_on_every_joint(model), seed,
+                                              "random_tree " + std::to_string(seed));
   }
 }
 

@@ -58,7 +58,8 @@ struct Data {
   // they hold between calls means nothing.
   struct Scratch {
     std::vector<Vector6> A, B, P;  // rnea_vjp: the subtree sums A_j, B_j and the ancestor sums P_j
-    std::vector<Vector6> Y, h, u;  // velocity_hessian: Y_i per body; I_i S_k and S_k × Y_i per joint of a chain
+    std::vector<Vector6> Y, h;     // velocity_hessian: Y_i per body and the subtree sums Γ_k
+    std::vector<Matrix6> N;        // velocity_hessian: the subtree sums N_k
     Eigen::VectorXd m_sub;                            // center_of_mass_jacobian: subtree mass
     Eigen::Matrix<double, 3, Eigen::Dynamic> mc_sub;  // center_of_mass_jacobian: subtree Σ m_k c_k
   } scratch;

@@ -42,7 +42,7 @@ Data::Data(const Model& model)
       dwrench_dqdd(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nq)),
       scratch{std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Vector6>(model.nq, Vector6::Zero()),
               std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Vector6>(model.nq, Vector6::Zero()),
-              std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Vector6>(model.nq, Vector6::Zero()),
+              std::vector<Vector6>(model.nq, Vector6::Zero()), std::vector<Matrix6>(model.nq, Matrix6::Zero()),
               Eigen::VectorXd::Zero(model.nq), Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, model.nq)} {}
 
 namespace {
@@ -291,33 +291,31 @@ void velocity_hessian(const Model& model, Data& d, const JointFriction& fr,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
                       const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out) {
   out.setZero();
-  std::vector<Vector6>& Y = d.scratch.Y;  // per body: Y_i
-  std::vector<Vector6>& h = d.scratch.h;  // per joint of the current chain: I_i S_k
-  std::vector<Vector6>& u = d.scratch.u;  // per joint of the current chain: S_k × Y_i
+  std::vector<Vector6>& Y = d.scratch.Y;      // per body: Y_i
+  std::vector<Vector6>& Gamma = d.scratch.h;  // Γ_k = Σ_{i ⪰ k} I_i Y_i
+  std::vector<Matrix6>& N = d.scratch.N;      // N_k = Σ_{i ⪰ k} (C_i + C_iᵀ), C_i = (Y_i ×*) I_i
   for (int i = 0; i < model.nq; ++i) {
     const int p = model.parent[i];
     Y[i] = (p < 0 ? z : Y[p]) + y[i] * d.S[i];
     const Inertia& Ib = model.inertia[i];
     const Pose& X = d.X_W_body[i];
-    const Vector3 c = X.act(Ib.com);
-    const Matrix3 I_com = X.R * Ib.I_com * X.R.transpose();
-    const Vector6 g = inertia_times(Ib.mass, c, I_com, Y[i]);
-    const std::vector<int>& chain = model.support[i];  // root side first: chain[a] ≺ chain[b] for a < b
-    for (int k : chain) {
-      h[k] = inertia_times(Ib.mass, c, I_com, d.S[k]);
-      u[k] = cross_motion(d.S[k], Y[i]);
-    }
-    const int n = static_cast<int>(chain.size());
-    for (int a = 0; a < n; ++a) {
+    const Matrix6 I6 = Inertia{Ib.mass, X.act(Ib.com), X.R * Ib.I_com * X.R.transpose()}.matrix();
+    Gamma[i].noalias() = I6 * Y[i];
+    const Matrix6 C = crf_matrix(Y[i]) * I6;
+    N[i] = C + C.transpose();
+  }
+  // Leaves first (parents precede children): when k is reached, Γ_k and N_k hold its subtree.
+  for (int k = model.nq - 1; k >= 0; --k) {
+    const Vector6 NS = N[k] * d.S[k];
+    // ∂²/∂q̇_m∂q̇_k = S_m · c_k for m ≼ k (derivation in rnea.hpp); S_k × S_k = 0 on the diagonal.
+    const Vector6 c = cross_force(d.S[k], Gamma[k]) - NS;
+    out(k, k) = -d.S[k].dot(NS);
+    const std::vector<int>& chain = model.support[k];  // root side first, k last
+    for (int a = 0, n = static_cast<int>(chain.size()) - 1; a < n; ++a) {
       const int m = chain[a];
-      out(m, m) -= 2.0 * h[m].dot(u[m]);  // Y·(S ×* I S) = −(I S)·(S × Y)
-      for (int b = a + 1; b < n; ++b) {
-        const int k = chain[b];
-        const double e = g.dot(cross_motion(d.S[m], d.S[k])) - h[k].dot(u[m]) - h[m].dot(u[k]);
-        out(m, k) += e;
-        out(k, m) += e;
-      }
+      out(m, k) = out(k, m) = d.S[m].dot(c);
     }
+    if (const int p = model.parent[k]; p >= 0) Gamma[p] += Gamma[k], N[p] += N[k];
   }
   // eq. (12): d²/dq̇² of (2 ud/π) atan(cr q̇) (the viscous term is linear).
   for (int k = 0; k < model.nq; ++k) {

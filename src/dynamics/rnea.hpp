@@ -74,8 +74,11 @@ void rnea_vjp(const Model& model, Data& data, const JointFriction& friction,
 /// v_i = Σ_{k ≼ i} S_k q̇_k and a_i holds Σ_{m ≺ k ≼ i} (S_m × S_k) q̇_m q̇_k; hence, summed over the
 /// bodies i with m, k ≼ i:
 ///   ∂²/∂q̇_m∂q̇_k = Σ_i [ (I_i Y_i)·(S_m × S_k) (m ≺ k) + Y_i·(S_m ×* I_i S_k) + Y_i·(S_k ×* I_i S_m) ]
-/// plus y_j u_f,j'' on the diagonal. Writes every entry of `out`. Uses data.scratch (Y, h, u);
-/// changes nothing else in data.
+/// plus y_j u_f,j'' on the diagonal. With C_i = (Y_i ×*) I_i, Y·(S_m ×* I S_k) + Y·(S_k ×* I S_m)
+/// = −S_m·(C_i + C_iᵀ) S_k and Γ·(S_m × S_k) = S_m·(S_k ×* Γ); the bodies i ⪰ k are k's subtree, so
+///   ∂²/∂q̇_m∂q̇_k = S_m · (S_k ×* Γ_k − N_k S_k)  (m ≼ k; S_k × S_k = 0),
+/// Γ_k = Σ_{i ⪰ k} I_i Y_i, N_k = Σ_{i ⪰ k} (C_i + C_iᵀ), summed leaves first: O(nq · depth) dot
+/// products. Writes every entry of `out`. Uses data.scratch (Y, h, N); changes nothing else in data.
 void velocity_hessian(const Model& model, Data& data, const JointFriction& friction,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
                       const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out);

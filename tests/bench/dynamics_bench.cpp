@@ -1,6 +1,7 @@
 // Cost of the dynamics on HRP-2 rooted at the right foot (the kick's support), at one random state:
 // RNEA, its analytic derivatives, and the central finite differences they replace; the q-columns of
-// the state Hessian of yᵀu + zᵀW in closed form and by the forward differences they replace.
+// the state Hessian of yᵀu + zᵀW in closed form and by the forward differences they replace; its
+// q̇ block (velocity_hessian) by subtree sums and by the former per-body chain loop.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <random>
 
 #include "../test_util.hpp"
+#include "../velocity_hessian_reference.hpp"
 #include "dynamics/rnea.hpp"
 #include "dynamics/rnea_second_order.hpp"
 
@@ -137,6 +139,32 @@ void BM_VjpQJacobianClosedForm(benchmark::State& bench) {
   }
 }
 BENCHMARK(BM_VjpQJacobianClosedForm)->Unit(benchmark::kMicrosecond);
+
+/// ∂²(yᵀu + zᵀW)/∂q̇² (velocity_hessian, subtree sums), after the state's rnea_derivatives.
+void BM_VelocityHessian(benchmark::State& bench) {
+  Hrp2WithWeights h;
+  Eigen::MatrixXd H(h.model.nq, h.model.nq);
+  for (auto _ : bench) {
+    dynamics::velocity_hessian(h.model, h.data, h.friction, h.state.qd, h.y, h.z, H);
+    benchmark::DoNotOptimize(H.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_VelocityHessian)->Unit(benchmark::kMicrosecond);
+
+/// The same Hessian by the former per-body loop over the pairs of each support chain
+/// (tests/velocity_hessian_reference.hpp), for comparison.
+void BM_VelocityHessianPerBodyChainLoop(benchmark::State& bench) {
+  Hrp2WithWeights h;
+  test::VelocityHessianReferenceWorkspace ws(h.model);
+  Eigen::MatrixXd H(h.model.nq, h.model.nq);
+  for (auto _ : bench) {
+    test::velocity_hessian_reference(h.model, h.data, h.friction, h.state.qd, h.y, h.z, ws, H);
+    benchmark::DoNotOptimize(H.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_VelocityHessianPerBodyChainLoop)->Unit(benchmark::kMicrosecond);
 
 /// The same 3nq × nq block as lagrangian_hessian has got it so far: forward differences of rnea_vjp
 /// along each q_d, the first from a full rnea_derivatives, the others from rnea_derivatives_update
