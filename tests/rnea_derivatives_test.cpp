@@ -29,14 +29,6 @@ Model load_param_model(const Case& c) {
   return load_model(test::robot_path(c.urdf), c.root.empty() ? std::nullopt : std::optional<std::string>(c.root));
 }
 
-/// The URDF friction plus some on every joint, so eq. (12) is exercised everywhere.
-JointFriction friction_on_every_joint(const Model& model) {
-  JointFriction fr = JointFriction::from_model(model, 10.0);
-  fr.ud.array() += 0.5;
-  fr.uv.array() += 0.2;
-  return fr;
-}
-
 /// Finite-difference Jacobians of (τ, base wrench) w.r.t. one of q, qd, qdd (which = 0, 1, 2).
 void fd_jacobian(const Model& model, const JointFriction& fr, const test::RandomState& st, int which,
                  Eigen::MatrixXd& J_tau, Matrix6X& J_wrench) {
@@ -60,7 +52,7 @@ void fd_jacobian(const Model& model, const JointFriction& fr, const test::Random
 
 TEST_P(RneaDerivatives, MatchCentralFiniteDifferencesAndSkippedBlocksAreZero) {
   const Model model = load_param_model(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   Data d(model);
   std::mt19937 rng(7);
   for (int s = 0; s < 10; ++s) {
@@ -100,16 +92,12 @@ TEST_P(RneaDerivatives, MatchCentralFiniteDifferencesAndSkippedBlocksAreZero) {
 // ∂(yᵀu + zᵀW)/∂q̇ = (∂u/∂q̇)ᵀ y + (∂W/∂q̇)ᵀ z, for random weights y, z.
 TEST_P(RneaDerivatives, VelocityHessianMatchesDifferencesOfTheVelocityGradient) {
   const Model model = load_param_model(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   Data d(model);
   std::mt19937 rng(8);
-  std::uniform_real_distribution<double> w(-1.0, 1.0);
   for (int s = 0; s < 5; ++s) {
     const auto st = test::random_state(model, rng);
-    Eigen::VectorXd y(model.nq);
-    Vector6 z;
-    for (int k = 0; k < model.nq; ++k) y[k] = w(rng);
-    for (int k = 0; k < 6; ++k) z[k] = w(rng);
+    const auto [y, z] = test::random_weights(model, rng);
     auto gradient = [&](const Eigen::VectorXd& qd) {
       dynamics::rnea_derivatives(model, d, fr, st.q, qd, st.qdd);
       return Eigen::VectorXd(d.dtau_dqd.transpose() * y + d.dwrench_dqd.transpose() * z);
@@ -137,13 +125,9 @@ void expect_velocity_hessian_matches_reference(const Model& model, const JointFr
   Data d(model);
   test::VelocityHessianReferenceWorkspace ws(model);
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> w(-1.0, 1.0);
   for (int s = 0; s < 5; ++s) {
     const auto st = test::random_state(model, rng);
-    Eigen::VectorXd y(model.nq);
-    Vector6 z;
-    for (int k = 0; k < model.nq; ++k) y[k] = w(rng);
-    for (int k = 0; k < 6; ++k) z[k] = w(rng);
+    const auto [y, z] = test::random_weights(model, rng);
     dynamics::rnea(model, d, fr, st.q, st.qd, st.qdd);
     Eigen::MatrixXd ref(model.nq, model.nq), H = Eigen::MatrixXd::Constant(model.nq, model.nq, 7.0);
     test::velocity_hessian_reference(model, d, fr, st.qd, y, z, ws, ref);
@@ -157,13 +141,13 @@ void expect_velocity_hessian_matches_reference(const Model& model, const JointFr
 
 TEST_P(RneaDerivatives, VelocityHessianMatchesThePerBodyChainLoop) {
   const Model model = load_param_model(GetParam());
-  expect_velocity_hessian_matches_reference(model, friction_on_every_joint(model), 9, GetParam().urdf);
+  expect_velocity_hessian_matches_reference(model, test::friction_on_every_joint(model), 9, GetParam().urdf);
 }
 
 TEST(RneaDerivativesRandomTrees, VelocityHessianMatchesThePerBodyChainLoop) {
   for (unsigned seed = 1; seed <= 20; ++seed) {
     const Model model = test::random_tree(seed, 1 + static_cast<int>(seed * 7 % 40));
-    expect_velocity_hessian_matches_reference(model, friction_on_every_joint(model), seed,
+    expect_velocity_hessian_matches_reference(model, test::friction_on_every_joint(model), seed,
                                               "random_tree " + std::to_string(seed));
   }
 }
@@ -193,7 +177,7 @@ TEST_P(RneaDerivatives, UpdateAfterChangedJointsIsBitwiseAFullEvaluation) {
   // The Hessian's differences along q walk q_d → q_d + h joint after joint with
   // rnea_derivatives_update; it must give exactly what a full call gives at every step.
   const Model model = load_param_model(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   Data full(model), walk(model);
   walk.keep_body_inertias = true;
   std::mt19937 rng(11);
@@ -225,7 +209,7 @@ TEST_P(RneaDerivatives, KinematicsUpdateAfterChangedJointsIsBitwiseAFullPass) {
   // The Hessian's differences of the kinematic rows walk q with forward_kinematics_update; poses,
   // axes and body velocities must be exactly those of a full forward_kinematics, and those of rnea.
   const Model model = load_param_model(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   Data full(model), walk(model), dyn(model);
   std::mt19937 rng(12);
   std::uniform_real_distribution<double> step(-0.3, 0.3);
@@ -253,7 +237,7 @@ TEST_P(RneaDerivatives, VjpIsTheTransposedMatricesTimesTheWeights) {
   // rnea_vjp against dtau_*ᵀ y + dwrench_*ᵀ z from the matrices, after a full call and after an
   // update without the matrices (which must give rnea_vjp bitwise what a full call gives).
   const Model model = load_param_model(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   const int n = model.nq;
   Data full(model), walk(model);
   walk.keep_body_inertias = true;

@@ -39,14 +39,6 @@ Model load_case(const SecondOrderCase& c) {
   return load_model(test::robot_path(c.urdf), c.root.empty() ? std::nullopt : std::optional<std::string>(c.root));
 }
 
-/// The URDF friction plus some on every joint (it must contribute nothing to ∂/∂q).
-JointFriction friction_on_every_joint(const Model& model) {
-  JointFriction fr = JointFriction::from_model(model, 10.0);
-  fr.ud.array() += 0.5;
-  fr.uv.array() += 0.2;
-  return fr;
-}
-
 /// rnea_vjp's three outputs stacked (3nq) at the state (q, qd, qdd).
 Eigen::VectorXd vjp_at(const Model& model, Data& d, const JointFriction& fr, const Eigen::VectorXd& q,
                        const test::RandomState& st, const Eigen::VectorXd& y, const Vector6& z) {
@@ -93,7 +85,7 @@ class RneaSecondOrder : public ::testing::TestWithParam<SecondOrderCase> {
   /// each row block within kFdRelTol of its own largest entry, and not trivially zero.
   void check_against_differences(bool with_y, bool with_z, unsigned seed) {
     const Model model = load_case(GetParam());
-    const JointFriction fr = friction_on_every_joint(model);
+    const JointFriction fr = test::friction_on_every_joint(model);
     const int n = model.nq;
     Data d(model);
     SecondOrderWorkspace ws(model);
@@ -134,7 +126,7 @@ TEST_P(RneaSecondOrder, MatchesDifferencesOfTheVjpWithBaseWrenchWeightsOnly) {
 
 TEST_P(RneaSecondOrder, QqBlockIsSymmetricAndUnrelatedPairsAreZero) {
   const Model model = load_case(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   const int n = model.nq;
   Data d(model);
   SecondOrderWorkspace ws(model);
@@ -160,7 +152,7 @@ TEST_P(RneaSecondOrder, QqBlockIsSymmetricAndUnrelatedPairsAreZero) {
 TEST_P(RneaSecondOrder, AfterAnUpdateWithoutMatricesIsBitwiseAfterAFullCall) {
   // What lagrangian_hessian may call it after: rnea_derivatives_update with matrices = false.
   const Model model = load_case(GetParam());
-  const JointFriction fr = friction_on_every_joint(model);
+  const JointFriction fr = test::friction_on_every_joint(model);
   const int n = model.nq;
   Data full(model), walk(model);
   walk.keep_body_inertias = true;

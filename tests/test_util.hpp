@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "dynamics/data.hpp"
 #include "model/model.hpp"
 
 namespace motopt::test {
@@ -34,6 +35,27 @@ inline RandomState random_state(const Model& model, std::mt19937& rng) {
   return s;
 }
 
+/// The model's URDF friction plus some on every joint (ud + 0.5 N·m, uv + 0.2 N·m·s/rad, cr 10 s/rad),
+/// so eq. (12) is exercised everywhere.
+inline dynamics::JointFriction friction_on_every_joint(const Model& model) {
+  dynamics::JointFriction fr = dynamics::JointFriction::from_model(model, 10.0);
+  fr.ud.array() += 0.5;
+  fr.uv.array() += 0.2;
+  return fr;
+}
+
+/// Weights y (per joint) and z (on the base wrench), uniform in [−1, 1].
+struct RandomWeights {
+  Eigen::VectorXd y;
+  Eigen::Matrix<double, 6, 1> z;
+};
+inline RandomWeights random_weights(const Model& model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> w(-1.0, 1.0);
+  RandomWeights r{Eigen::VectorXd(model.nq), {}};
+  for (int k = 0; k < model.nq; ++k) r.y[k] = w(rng);
+  for (int k = 0; k < 6; ++k) r.z[k] = w(rng);
+  return r;
+}
 
 /// A tree of nq revolute joints: each body hangs from a uniformly drawn earlier body or the root,
 /// with a random joint placement (rotation, offset ≤ 0.5 m per axis), a random unit axis, a random
