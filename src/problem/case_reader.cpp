@@ -220,19 +220,23 @@ std::string CaseReader::optional_string(const std::string& key, const std::strin
 
 std::string CaseReader::choice(const std::string& key, const std::string& fallback,
                                const std::vector<std::string>& choices, const std::string& doc) {
+  const std::string v = optional_choice(key, fallback, choices, doc);
+  write(key, v);
+  return v;
+}
+
+std::string CaseReader::optional_choice(const std::string& key, const std::string& fallback,
+                                        const std::vector<std::string>& choices, const std::string& doc) {
   std::string names;
   for (size_t i = 0; i < choices.size(); ++i)
     names += (i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ") + ("\"" + choices[i] + "\"");
   declare(key, "string", "\"" + fallback + "\"", names, "", doc);
-  std::string v = fallback;
-  if (const toml::node* n = node(key)) {
-    auto s = n->as_string();
-    if (!s || std::find(choices.begin(), choices.end(), s->get()) == choices.end())
-      throw error(key, "expected " + names);
-    v = s->get();
-  }
-  write(key, v);
-  return v;
+  const toml::node* n = node(key);
+  if (!n) return fallback;
+  auto s = n->as_string();
+  if (!s || std::find(choices.begin(), choices.end(), s->get()) == choices.end()) throw error(key, "expected " + names);
+  write(key, s->get());
+  return s->get();
 }
 
 std::vector<double> CaseReader::read_numbers(const std::string& key, size_t size, const Range& each,

@@ -84,6 +84,10 @@ class CaseReader {
   /// One of `choices`.
   std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& choices,
                      const std::string& doc);
+  /// One of `choices`, or `fallback` when absent; written to the resolved table only when given
+  /// (a key added later that must leave existing case hashes as they were).
+  std::string optional_choice(const std::string& key, const std::string& fallback,
+                              const std::vector<std::string>& choices, const std::string& doc);
   /// A list of `size` numbers, each in `each`.
   std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback, size_t size, const Range& each,
                               const std::string& unit, const std::string& doc);

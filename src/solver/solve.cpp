@@ -134,10 +134,6 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   return status;
 }
 
-}  // namespace
-
-namespace {
-
 /// The part of a warm start this problem can use: all of it when its sizes match; its x alone
 /// (multipliers from Ipopt's own initialization, a cold μ0) when only the rows differ, as between
 /// neighbours that differ in their constraint instants or families; nothing when the variables

@@ -68,12 +68,10 @@ std::shared_ptr<const ConstraintSpec> JointLimitsSpec::read(CaseReader&, CaseRea
   auto spec = std::make_shared<JointLimitsSpec>();
   spec->enabled = t.boolean("enabled", true, "URDF joint limits on q (and the bounds of the end postures)");
   // Written to the resolved table only when given, so the cases that leave it out keep their hash.
-  const std::string at = t.optional_string(
-      "at", "\"instants\" (default: rows at the interior constraint instants) or \"control_points\" (bounds on "
-            "every spline parameter: the limits hold at every t)");
-  if (!at.empty() && at != "instants" && at != "control_points")
-    throw t.error("at", "expected \"instants\" or \"control_points\"");
-  spec->on_control_points = at == "control_points";
+  spec->on_control_points =
+      t.optional_choice("at", "instants", {"instants", "control_points"},
+                        "rows at the interior constraint instants, or bounds on every spline parameter (the "
+                        "limits then hold at every t)") == "control_points";
   spec->lower_deg = t.number_map("lower_deg", Range::magnitude(kMaxAngleDeg), "deg",
                                  "raised lower limits per joint (the larger of this and the URDF's)");
   spec->upper_deg = t.number_map("upper_deg", Range::magnitude(kMaxAngleDeg), "deg",

@@ -69,14 +69,13 @@ std::shared_ptr<const ConstraintSpec> VelocitySpec::read(CaseReader&, CaseReader
   CaseReader t = constraints.section("actuator", "the motors' torque–speed envelope, eq. (14), and the velocity limits");
   const bool enabled = t.boolean("velocity_limits", true, "|q̇| ≤ the URDF's velocity limit at every interior instant");
   // Written to the resolved table only when given, so the cases that leave it out keep their hash.
-  const std::string at = t.optional_string(
-      "velocity_limits_at", "\"instants\" (default: rows at the interior constraint instants) or \"control_points\" "
-                            "(linear rows on the control points of q'(s): the limits hold at every t)");
-  if (!at.empty() && at != "instants" && at != "control_points")
-    throw t.error("velocity_limits_at", "expected \"instants\" or \"control_points\"");
+  const bool on_control_points =
+      t.optional_choice("velocity_limits_at", "instants", {"instants", "control_points"},
+                        "rows at the interior constraint instants, or linear rows on the control points of q'(s) "
+                        "(the limits then hold at every t)") == "control_points";
   if (!enabled) return nullptr;
   auto spec = std::make_shared<VelocitySpec>();
-  spec->on_control_points = at == "control_points";
+  spec->on_control_points = on_control_points;
   return spec;
 }
 
