@@ -9,6 +9,8 @@
 // wall time of each run is printed as "[ timing ]" lines.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sqlite3.h>
@@ -483,6 +485,38 @@ TEST(CliPlanTest, PlanPrintsTheFourCasesOfCiSmallWithTheirHashes) {
   for (const auto& c : s.cases) EXPECT_TRUE(contains(r.out, c.hash.substr(0, 12))) << c.hash << "\n" << r.out;
 }
 
+TEST(CliPlanTest, PlanCsvIsAPointsFileThatGivesTheSameCases) {
+  const RunResult csv = run_motopt("plan " + kStudy + " --format csv");
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  std::istringstream lines(csv.out);
+  std::string line, points;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "index,grid,hash,friction.cr,constraints.joint_limits.lower_deg.RLEG_JOINT3");
+  std::vector<std::string> hashes;
+  while (std::getline(lines, line)) {
+    // index,grid,hash,values…: the values alone are a points row.
+    size_t at = 0;
+    for (int k = 0; k < 3; ++k) at = line.find(',', at) + 1;
+    hashes.push_back(line.substr(line.find(',', line.find(',') + 1) + 1, 32));
+    points += line.substr(at) + "\n";
+  }
+  ASSERT_EQ(hashes.size(), 4u);
+  const fs::path dir = fresh_dir("plan_csv");
+  std::ofstream(dir / "points.csv") << "friction.cr,constraints.joint_limits.lower_deg.RLEG_JOINT3\n" << points;
+  std::ofstream(dir / "study.toml")
+      << "base = \"" << kSource << "/studies/kick.toml\"\n"
+      << "set = { \"motion.npj\" = 7, \"discretization.constraint_instants\" = 7, \"discretization.integration_points\" = 31 }\n"
+      << "[[grid]]\nname = \"again\"\npoints = \"points.csv\"\n";
+  const RunResult json = run_motopt("plan " + shell_quote((dir / "study.toml").string()) + " --format json");
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  const auto j = nlohmann::json::parse(json.out);
+  ASSERT_EQ(j["cases"].size(), 4u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_EQ(j["cases"][i]["hash"], hashes[i]) << i;
+  EXPECT_EQ(j["cases"][0]["sensitivities"].size(), 2u);  // both columns are floating-point fields
+  const RunResult bad = run_motopt("plan " + kStudy + " --format xml");
+  EXPECT_NE(bad.exit_code, 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // run
 
@@ -574,6 +608,30 @@ TEST(CliRunTest, RunKilledHalfwayResumesToTheResultsOfAnUninterruptedRun) {
   const SolvedRun& d3 = jobs1_run();
   ASSERT_EQ(d3.result.exit_code, 0) << d3.result.err;
   expect_same_results(k.db, d3.db);
+}
+
+TEST(CliRunTest, SampledStudyKilledHalfwayResumesToTheResultsOfAnUninterruptedRun) {
+  const std::string sampled = "tests/data/studies/ci-sampled.toml";  // 4 Latin-hypercube points
+  const fs::path dir = fresh_dir("sampled");
+  const fs::path whole = dir / "whole.sqlite", killed = dir / "killed.sqlite";
+  const RunResult ref = run_motopt("run " + sampled + " --jobs 1 --db " + shell_quote(whole.string()) + " --quiet");
+  ASSERT_EQ(ref.exit_code, 0) << ref.err;
+  std::vector<pid_t> workers;
+  long long done_at_kill = -1;
+  {
+    Background bg({"run", sampled, "--jobs", "1", "--db", killed.string(), "--quiet"}, "killed_sampled_runner");
+    ASSERT_TRUE(start_and_wait_first_done(bg, killed, workers));
+    ::kill(bg.pid(), SIGKILL);
+    bg.wait(kPollTimeout);
+    EXPECT_TRUE(wait_group_gone(bg.pid(), kWorkerGoneTimeout).empty()) << "workers outlived their runner";
+    done_at_kill = count(killed, kDone);
+  }
+  EXPECT_GE(done_at_kill, 1);
+  EXPECT_LT(done_at_kill, 4);
+  const RunResult resume = run_motopt("run " + sampled + " --jobs 2 --db " + shell_quote(killed.string()) + " --quiet");
+  ASSERT_EQ(resume.exit_code, 0) << resume.err;
+  EXPECT_TRUE(contains(resume.out, "already done " + std::to_string(done_at_kill))) << resume.out;
+  expect_same_results(killed, whole);
 }
 
 TEST(CliRunTest, SigtermStopsWithStatus130AndTheRunResumes) {

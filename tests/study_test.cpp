@@ -258,7 +258,7 @@ name = "g"
     EXPECT_EQ(sc.index, static_cast<int>(i));
     EXPECT_EQ(sc.grid, "g");
     const int a = static_cast<int>(i / 4), b = static_cast<int>(i / 2 % 2), c = static_cast<int>(i % 2);
-    EXPECT_EQ(sc.axis_position, (std::vector<int>{a, b, c})) << i;
+    EXPECT_EQ(sc.position, (std::vector<double>{a / 2.0, b * 1.0, c * 1.0})) << i;  // each axis by its values' range
     const problem::Case pc = case_of(sc);
     EXPECT_EQ(pc.cr, 10.0 * (a + 1)) << i;
     EXPECT_EQ(pc.ud_scale, b == 0 ? 0.5 : 1.0) << i;
@@ -312,7 +312,7 @@ name = "disc"
     EXPECT_EQ(pc.cr, i < 3 ? 20.0 : 50.0) << i;
     EXPECT_EQ(pc.constraint_instants, pairs[i % 3].first) << i;
     EXPECT_EQ(pc.integration_points, pairs[i % 3].second) << i;
-    EXPECT_EQ(s.cases[i].axis_position, (std::vector<int>{static_cast<int>(i / 3), static_cast<int>(i % 3)}));
+    EXPECT_EQ(s.cases[i].position, (std::vector<double>{static_cast<double>(i / 3), static_cast<double>(i % 3) / 2.0}));
   }
   EXPECT_EQ(s.swept_fields.size(), 3u);
 }
@@ -338,7 +338,7 @@ name = "alpha"
   EXPECT_EQ(case_of(s.cases[1]).ud_scale, 1.0);   // kick.toml's value: grid zeta does not sweep it
   EXPECT_EQ(case_of(s.cases[3]).ud_scale, 0.5);
   EXPECT_EQ(case_of(s.cases[3]).cr, 50.0);        // kick.toml's value
-  EXPECT_EQ(s.cases[3].axis_position, std::vector<int>{1});
+  EXPECT_EQ(s.cases[3].position, std::vector<double>{0.5});
   EXPECT_EQ(s.swept_fields, (std::vector<std::string>{"friction.cr", "friction.ud_scale"}));
 }
 

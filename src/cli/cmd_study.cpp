@@ -1,11 +1,15 @@
 // motopt plan / run / worker: study expansion, the parallel sweep, the worker process.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "cli/output.hpp"
@@ -28,15 +32,75 @@ std::string fields_text(const study::StudyCase& c, bool short_names = false) {
   return s.empty() ? "(base case)" : s;
 }
 
-void run_plan(const std::string& file) {
+/// A case's value of a dotted field (from its resolved TOML), or nullptr when it has none.
+const toml::node* field_node(const toml::table& resolved, const std::string& field) {
+  return resolved.at_path(field).node();
+}
+
+/// A TOML value as JSON (numbers as numbers; arrays and tables as their TOML text).
+nlohmann::json json_value(const toml::node* n) {
+  if (!n) return nullptr;
+  if (auto v = n->value_exact<int64_t>()) return *v;
+  if (auto v = n->value_exact<double>()) return *v;
+  if (auto v = n->value_exact<bool>()) return *v;
+  if (auto v = n->value_exact<std::string>()) return *v;
+  std::ostringstream s;
+  n->visit([&](const auto& x) { s << x; });
+  return s.str();
+}
+
+/// A value as one CSV cell: numbers in the shortest text that reads back to the same double (so a
+/// plan's CSV is a points file giving the same cases), text quoted when it must be.
+std::string csv_cell(const nlohmann::json& v) {
+  if (v.is_null()) return "";
+  if (v.is_number_float()) {
+    char buf[64];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v.get<double>());
+    return std::string(buf, r.ptr);
+  }
+  const std::string s = v.is_string() ? v.get<std::string>() : v.dump();
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+void run_plan(const std::string& file, const std::string& format) {
   const study::Study s = study::load_study(file);
   std::set<std::string> unique;
   for (const auto& c : s.cases) unique.insert(c.hash);
-  std::printf("study %s: %zu cases (%zu distinct)%s%s\n", s.name.c_str(), s.cases.size(), unique.size(),
-              s.description.empty() ? "" : " — ", s.description.c_str());
-  std::printf("%5s  %-12s  %-12s  %s\n", "#", "grid", "hash", "fields");
-  for (const auto& c : s.cases)
-    std::printf("%5d  %-12s  %-12s  %s\n", c.index, c.grid.c_str(), c.hash.substr(0, 12).c_str(), fields_text(c).c_str());
+  if (format == "text") {
+    std::printf("study %s: %zu cases (%zu distinct)%s%s\n", s.name.c_str(), s.cases.size(), unique.size(),
+                s.description.empty() ? "" : " — ", s.description.c_str());
+    std::printf("%5s  %-12s  %-12s  %s\n", "#", "grid", "hash", "fields");
+    for (const auto& c : s.cases)
+      std::printf("%5d  %-12s  %-12s  %s\n", c.index, c.grid.c_str(), c.hash.substr(0, 12).c_str(), fields_text(c).c_str());
+    return;
+  }
+  // Every swept field's value in each resolved case (its grid's, or the base's), as the database's
+  // columns hold them.
+  std::vector<nlohmann::json> rows;
+  for (const auto& c : s.cases) {
+    const toml::table resolved = toml::parse(c.case_toml, file);
+    nlohmann::json fields = nlohmann::json::object();
+    for (const auto& f : s.swept_fields) fields[f] = json_value(field_node(resolved, f));
+    rows.push_back({{"index", c.index}, {"grid", c.grid}, {"hash", c.hash}, {"fields", fields},
+                    {"position", c.position}, {"sensitivities", c.sensitivity_fields}});
+  }
+  if (format == "json") {
+    const nlohmann::json out = {{"study", s.name}, {"description", s.description}, {"file", s.file},
+                                {"swept_fields", s.swept_fields}, {"cases", rows}};
+    std::cout << out.dump(1) << "\n";
+    return;
+  }
+  std::cout << "index,grid,hash";
+  for (const auto& f : s.swept_fields) std::cout << "," << csv_cell(f);
+  std::cout << "\n";
+  for (const auto& r : rows) {
+    std::cout << r["index"].get<int>() << "," << csv_cell(r["grid"]) << "," << r["hash"].get<std::string>();
+    for (const auto& f : s.swept_fields) std::cout << "," << csv_cell(r["fields"][f]);
+    std::cout << "\n";
+  }
 }
 
 /// Keeps the database in step with the runner, and the rows for the summary table.
@@ -189,9 +253,13 @@ int run_run(const RunCommandOptions& o) {
 
 void add_plan_command(CLI::App& app) {
   auto file = std::make_shared<std::string>();
+  auto format = std::make_shared<std::string>("text");
   CLI::App* sub = app.add_subcommand("plan", "Expand a study file and print its cases without solving");
   sub->add_option("study", *file, "STUDY.toml")->required();
-  sub->callback([file] { run_plan(*file); });
+  sub->add_option("--format", *format, "text (a table), csv (index, grid, hash, one column per swept field) or json")
+      ->check(CLI::IsMember({"text", "csv", "json"}))
+      ->capture_default_str();
+  sub->callback([file, format] { run_plan(*file, *format); });
 }
 
 void add_run_command(CLI::App& app) {

@@ -112,15 +112,17 @@ std::string format_duration(double s) {
   return buf;
 }
 
-/// Index of the finished case nearest to `c` in its grid (L1 distance of axis positions).
+/// Index of the finished case of `c`'s grid nearest to it in the design's scaled space (Euclidean;
+/// the first in study order among equals).
 std::optional<int> nearest_finished(const Study& s, const StudyCase& c, const std::set<std::string>& finished) {
   std::optional<int> best;
-  int best_d = 0;
+  double best_d = 0;
   for (size_t i = 0; i < s.cases.size(); ++i) {
     const StudyCase& o = s.cases[i];
     if (o.grid != c.grid || o.hash == c.hash || !finished.count(o.hash)) continue;
-    int d = 0;
-    for (size_t a = 0; a < c.axis_position.size(); ++a) d += std::abs(c.axis_position[a] - o.axis_position[a]);
+    double d = 0;
+    for (size_t a = 0; a < c.position.size() && a < o.position.size(); ++a)
+      d += (c.position[a] - o.position[a]) * (c.position[a] - o.position[a]);
     if (!best || d < best_d) best = static_cast<int>(i), best_d = d;
   }
   return best;

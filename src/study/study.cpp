@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "model/model.hpp"
 #include "model/toml_util.hpp"
 #include "motopt/version.hpp"
+#include "study/design.hpp"
 
 namespace motopt::study {
 namespace tu = toml_util;
@@ -32,7 +34,6 @@ bool is_plain_name(const std::string& s) {
 }
 
 constexpr int kDefaultMaxCases = 10000;
-constexpr double kMaxIntegerAxisValue = 9007199254740992.0;  // 2^53: integers exact in a double
 
 std::string hex128(const XXH128_hash_t& h) {
   char buf[33];
@@ -46,79 +47,19 @@ std::string file_hash(const std::string& path) {
   return hex128(XXH3_128bits(text.data(), text.size()));
 }
 
+/// A value as TOML text; a non-integral double in the shortest text that reads back to it (0.7,
+/// not toml++'s 0.69999999999999996).
 std::string node_text(const toml::node& n) {
+  if (const auto d = n.value_exact<double>(); d && std::isfinite(*d) && *d != std::floor(*d)) {
+    char buf[64];
+    return std::string(buf, std::to_chars(buf, buf + sizeof buf, *d).ptr);
+  }
   std::ostringstream s;
   n.visit([&](const auto& v) {
     if constexpr (toml::is_string<decltype(v)>) s << toml::value<std::string>(v.get());
     else s << v;
   });
   return s.str();
-}
-
-/// Values of one axis: a list, or {range = [start, stop, step]}, {linspace = [a, b, n]},
-/// {logspace = [a, b, n]} (10^a … 10^b). The count is checked against `limit` (max_cases) in
-/// double before anything is allocated, and every value generated must be a finite double.
-std::vector<std::shared_ptr<toml::node>> axis_values(const std::string& file, const toml::node& spec,
-                                                     const std::string& key, int limit) {
-  std::vector<std::shared_ptr<toml::node>> out;
-  auto where = tu::where(file, &spec, key);
-  const auto too_many = [&](double count) {
-    if (!(count <= limit))  // also NaN
-      throw InputError(where + ": " + tu::number_text(count) + " values exceed max_cases = " + std::to_string(limit));
-  };
-  if (const toml::array* a = spec.as_array()) {
-    too_many(static_cast<double>(a->size()));
-    for (const auto& e : *a) {
-      if (e.is_table() || e.is_array_of_tables()) throw InputError(where + ": axis values must be plain values");
-      std::shared_ptr<toml::node> copy;
-      e.visit([&](const auto& v) { copy = std::make_shared<std::decay_t<decltype(v)>>(v); });
-      out.push_back(copy);
-    }
-  } else if (const toml::table* t = spec.as_table()) {
-    if (t->size() != 1) throw InputError(where + ": expected a list or one of {range, linspace, logspace}");
-    const std::string kind(t->cbegin()->first.str());
-    const std::string p = key + ".";
-    if (kind != "range" && kind != "linspace" && kind != "logspace")
-      throw InputError(where + ": unknown axis kind '" + kind + "' (expected range, linspace or logspace)");
-    const auto v = tu::get_number_list(file, *t, p, kind);  // finite numbers
-    if (kind == "range") {
-      if (v.size() != 3 || v[2] == 0 || (v[1] - v[0]) / v[2] < 0)
-        throw InputError(where + ": range = [start, stop, step] with a step of the direction of stop − start");
-      const bool integers = std::all_of(v.begin(), v.end(), [](double x) { return x == std::floor(x); }) &&
-                            t->get(kind)->as_array()->is_homogeneous(toml::node_type::integer);
-      if (integers && (std::abs(v[0]) > kMaxIntegerAxisValue || std::abs(v[1]) > kMaxIntegerAxisValue))
-        throw InputError(where + ": integer range beyond ±2^53 (not exact in a double)");
-      const double span = (v[1] - v[0]) / v[2];  // ≥ 0; +inf when stop − start overflows
-      too_many(std::floor(span + 1e-9) + 1.0);
-      const auto count = static_cast<long long>(std::floor(span + 1e-9)) + 1;
-      for (long long i = 0; i < count; ++i) {
-        double x = v[0] + static_cast<double>(i) * v[2];
-        if (std::abs(x - v[1]) <= 1e-9 * std::abs(v[2])) x = v[1];  // the stop as written, not start + i·step
-        if (!std::isfinite(x)) throw InputError(where + ": value " + std::to_string(i) + " is not a finite number");
-        if (integers) out.push_back(std::make_shared<toml::value<int64_t>>(static_cast<int64_t>(std::llround(x))));
-        else out.push_back(std::make_shared<toml::value<double>>(x));
-      }
-    } else {
-      if (v.size() != 3 || !(v[2] >= 1) || v[2] != std::floor(v[2]))
-        throw InputError(where + ": " + kind + " = [start, stop, count] with an integer count ≥ 1");
-      too_many(v[2]);
-      const auto count = static_cast<long long>(v[2]);
-      for (long long i = 0; i < count; ++i) {
-        const double f = count == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(count - 1);
-        const double x = i == count - 1 && count > 1 ? v[1] : v[0] * (1.0 - f) + v[1] * f;  // both ends exact
-        const double value = kind == "logspace" ? std::pow(10.0, x) : x;
-        // 10^x must be a normal double: 10^400 is inf, 10^-400 is 0.
-        if (!std::isfinite(value) || (kind == "logspace" && !std::isnormal(value)))
-          throw InputError(where + ": value " + std::to_string(i) + " (" + (kind == "logspace" ? "10^" : "") +
-                           tu::number_text(x) + ") is not a finite non-zero double");
-        out.push_back(std::make_shared<toml::value<double>>(value));
-      }
-    }
-  } else {
-    throw InputError(where + ": an axis is a list of values or a table {range|linspace|logspace = [...]}");
-  }
-  if (out.empty()) throw InputError(where + ": empty axis");
-  return out;
 }
 
 /// robot.urdf, robot.actuators and constraints.self_collision.capsules (a sidecar) made absolute
@@ -132,12 +73,6 @@ void absolutize_robot_paths(toml::table& t, const std::string& dir) {
         v && !v->get().empty() && std::filesystem::path(v->get()).is_relative())
       table->insert_or_assign(key, std::filesystem::absolute(std::filesystem::path(dir) / v->get()).lexically_normal().string());
 }
-
-struct Axis {
-  std::vector<std::string> keys;                               // 1 key, or several for a zip
-  std::vector<std::vector<std::shared_ptr<toml::node>>> values;  // values[key][i]
-  size_t size() const { return values.front().size(); }
-};
 
 }  // namespace
 
@@ -179,7 +114,7 @@ Study load_study(const std::string& path) {
     if (auto d = doc.get_as<std::string>("description")) one.insert("description", d->get());
     doc = one;
   }
-  tu::check_keys(path, doc, "", {"name", "description", "base", "set", "max_cases", "grid"});
+  tu::check_keys(path, doc, "", {"name", "description", "base", "set", "max_cases", "sensitivities", "grid"});
   st.name = tu::get_string_or(path, doc, "", "name", std::filesystem::path(path).stem().string());
   // The name is the default database's file name (results/<name>.sqlite): one plain file name.
   if (!is_plain_name(st.name))
@@ -250,13 +185,39 @@ Study load_study(const std::string& path) {
   if (grids) for (const auto& g : *grids) grid_tables.push_back(g.as_table());
   if (grid_tables.empty()) grid_tables.push_back(&base_only);
 
+  // Fields whose dJ*/dθ every case stores besides its grid's continuous ones.
+  std::vector<std::string> listed_sensitivities;
+  if (const toml::node* sn = doc.get("sensitivities")) {
+    const toml::array* sa = sn->as_array();
+    if (!sa) throw tu::key_error(path, sn, "sensitivities", "expected a list of dotted case paths");
+    for (const auto& e : *sa) {
+      const auto* f = e.as_string();
+      if (!f || f->get().empty()) throw tu::key_error(path, &e, "sensitivities", "expected a list of dotted case paths");
+      if (std::find(listed_sensitivities.begin(), listed_sensitivities.end(), f->get()) != listed_sensitivities.end())
+        throw tu::key_error(path, &e, "sensitivities", "'" + f->get() + "' listed twice");
+      listed_sensitivities.push_back(f->get());
+    }
+  }
+  st.sensitivity_fields = listed_sensitivities;
+
   std::set<std::string> names;
   std::set<std::string> swept;
   long long total = 0;
   for (size_t gi = 0; gi < grid_tables.size(); ++gi) {
     const toml::table& g = *grid_tables[gi];
     const std::string gp = "grid[" + std::to_string(gi) + "].";
-    tu::check_keys(path, g, gp, {"name", "axes", "zip"});
+    // The design kind: "grid" unless a points file is named.
+    const std::string kind = tu::get_string_or(path, g, gp, "kind", g.contains("points") ? "points" : "grid");
+    const DesignEntry* entry = nullptr;
+    std::string kinds;
+    for (const auto& e : design_registry()) {
+      kinds += (kinds.empty() ? "" : ", ") + std::string(e.kind);
+      if (kind == e.kind) entry = &e;
+    }
+    if (!entry) throw tu::key_error(path, g.get("kind"), gp + "kind", "unknown design kind '" + kind + "' (expected one of: " + kinds + ")");
+    std::set<std::string> keys = {"name", "kind"};
+    keys.insert(entry->keys.begin(), entry->keys.end());
+    tu::check_keys(path, g, gp, keys);
     const std::string gname = tu::get_string_or(path, g, gp, "name", "grid" + std::to_string(gi));
     if (!is_plain_name(gname))
       throw tu::key_error(path, g.get("name") ? g.get("name") : &g, gp + "name", "'" + gname +
@@ -264,69 +225,35 @@ Study load_study(const std::string& path) {
                        " letters, digits, '.', '_' or '-', not starting with '.'");
     if (!names.insert(gname).second)
       throw tu::key_error(path, g.get("name") ? g.get("name") : &g, gp + "name", "duplicate grid name '" + gname + "'");
-    std::vector<Axis> axes;
-    if (const toml::node* a = g.get("axes")) {
-      const toml::table* at = a->as_table();
-      if (!at) throw tu::key_error(path, a, gp + "axes", "expected a table of axes");
-      // In the order of the file (toml++ iterates tables by key): the last axis varies fastest.
-      std::vector<std::pair<std::string, const toml::node*>> ordered;
-      for (const auto& [k, v] : *at) ordered.emplace_back(std::string(k.str()), &v);
-      std::stable_sort(ordered.begin(), ordered.end(), [](const auto& a, const auto& b) {
-        const auto &pa = a.second->source().begin, &pb = b.second->source().begin;
-        return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
-      });
-      for (const auto& [key, v] : ordered) axes.push_back({{key}, {axis_values(path, *v, gp + "axes." + key, max_cases)}});
-    }
-    if (const toml::node* z = g.get("zip")) {
-      const toml::array* za = z->as_array();
-      if (!za || !za->is_array_of_tables()) throw tu::key_error(path, z, gp + "zip", "expected [[grid.zip]] tables");
-      for (size_t zi = 0; zi < za->size(); ++zi) {
-        const toml::table& zt = *(*za)[zi].as_table();
-        Axis axis;
-        for (const auto& [k, v] : zt) {
-          const std::string key(k.str());
-          axis.keys.push_back(key);
-          axis.values.push_back(axis_values(path, v, gp + "zip[" + std::to_string(zi) + "]." + key, max_cases));
-          if (axis.values.back().size() != axis.values.front().size())
-            throw tu::key_error(path, &v, gp + "zip[" + std::to_string(zi) + "]." + key, "zipped fields must have equal lengths (" + std::to_string(axis.values.back().size()) +
-                             " vs " + std::to_string(axis.values.front().size()) + ")");
-        }
-        if (axis.keys.empty()) throw tu::key_error(path, &zt, gp + "zip[" + std::to_string(zi) + "]", "empty zip");
-        axes.push_back(std::move(axis));
-      }
-    }
-    long long count = 1;
-    for (const auto& a : axes) {
-      count *= static_cast<long long>(a.size());
-      if (total + count > max_cases)
-        throw InputError(path + ": grid '" + gname + "' makes the study exceed max_cases = " + std::to_string(max_cases) +
-                         " (raise max_cases if this is intended)");
-    }
+
+    DesignInput in;
+    in.file = path, in.dir = dir, in.grid = &g, in.prefix = gp, in.name = gname;
+    in.max_cases = max_cases;
+    in.limit = static_cast<int>(max_cases - total);
+    in.base = &base, in.base_file = base_file;
+    const DesignPoints design = entry->expand(in);
+    const long long count = static_cast<long long>(design.values.size());
+    if (total + count > max_cases)
+      throw InputError(path + ": grid '" + gname + "' makes the study exceed max_cases = " + std::to_string(max_cases) +
+                       " (raise max_cases if this is intended)");
     std::set<std::string> grid_keys;
-    for (const auto& a : axes)
-      for (const auto& k : a.keys) {
-        if (!grid_keys.insert(k).second) throw InputError(path + ": grid '" + gname + "' sweeps '" + k + "' twice");
-        if (swept.insert(k).second) st.swept_fields.push_back(k);
-      }
-    // Cartesian product, last axis fastest.
-    std::vector<int> pos(axes.size(), 0);
+    for (const auto& k : design.fields) {
+      if (!grid_keys.insert(k).second) throw InputError(path + ": grid '" + gname + "' sweeps '" + k + "' twice");
+      if (swept.insert(k).second) st.swept_fields.push_back(k);
+    }
     for (long long c = 0; c < count; ++c) {
-      long long rest = c;
-      for (int a = static_cast<int>(axes.size()) - 1; a >= 0; --a) {
-        pos[a] = static_cast<int>(rest % static_cast<long long>(axes[a].size()));
-        rest /= static_cast<long long>(axes[a].size());
-      }
+      const auto& values = design.values[static_cast<size_t>(c)];
+      const std::string origin = design.origin.empty() ? "" : design.origin[static_cast<size_t>(c)];
       toml::table t = base;
       StudyCase sc;
       sc.grid = gname;
       sc.index = static_cast<int>(total + c);
-      sc.axis_position = pos;
-      for (size_t a = 0; a < axes.size(); ++a)
-        for (size_t k = 0; k < axes[a].keys.size(); ++k) {
-          const toml::node& value = *axes[a].values[k][pos[a]];
-          problem::set_path(t, axes[a].keys[k], value, path + ": grid '" + gname + "' axis '" + axes[a].keys[k] + "'");
-          sc.fields.emplace_back(axes[a].keys[k], node_text(value));
-        }
+      sc.position = design.position[static_cast<size_t>(c)];
+      for (size_t k = 0; k < design.fields.size(); ++k) {
+        problem::set_path(t, design.fields[k], *values[k],
+                          origin.empty() ? path + ": grid '" + gname + "' axis '" + design.fields[k] + "'" : origin);
+        sc.fields.emplace_back(design.fields[k], node_text(*values[k]));
+      }
       absolutize_robot_paths(t, dir);
       problem::Case pc;
       try {
@@ -338,8 +265,22 @@ Study load_study(const std::string& path) {
       } catch (const InputError& e) {
         std::string fields;
         for (const auto& [k, v] : sc.fields) fields += (fields.empty() ? "" : ", ") + k + " = " + v;
+        if (!origin.empty()) throw InputError(origin + ": point (" + fields + "): " + e.what());
         throw tu::key_error(path, &g, gp.substr(0, gp.size() - 1), "grid '" + gname + "' case " +
                          std::to_string(c) + " (" + fields + "): " + e.what());
+      }
+      // dJ*/dθ is stored for every swept field that is floating-point in the resolved case, and
+      // for the listed ones, which must be.
+      for (const auto& f : design.fields)
+        if (const toml::node* n = pc.resolved.at_path(f).node(); n && n->is_floating_point()) sc.sensitivity_fields.push_back(f);
+      for (const auto& f : listed_sensitivities) {
+        if (std::find(sc.sensitivity_fields.begin(), sc.sensitivity_fields.end(), f) == sc.sensitivity_fields.end())
+          sc.sensitivity_fields.push_back(f);
+        const toml::node* n = pc.resolved.at_path(f).node();
+        if (!n || !n->is_floating_point())
+          throw tu::key_error(path, doc.get("sensitivities"), "sensitivities",
+                              "'" + f + "' is " + (n ? "not a floating-point field" : "not a key") + " of grid '" + gname +
+                              "' case " + std::to_string(c) + " (dJ*/dθ needs a continuous field)");
       }
       st.cases.push_back(std::move(sc));
     }

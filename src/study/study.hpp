@@ -1,14 +1,16 @@
 #pragma once
-// Study files: a base case and grids of axes over any case field (dotted path), expanded to the
-// list of fully resolved cases, each with a content hash.
+// Study files: a base case and designs over any case field (dotted path), expanded to the list
+// of fully resolved cases, each with a content hash.
 //
 //   name = "friction"                    # optional, default: file stem
 //   description = "..."
 //   base = "kick.toml"                   # a case file (relative to the study), or an inline [base] table
 //   set = { "motion.npj" = 7 }           # optional fixed changes to the base for every case
 //   max_cases = 1000                     # optional limit (default 10000, at most kMaxCases)
-//   [[grid]]                             # one or more named grids, each a Cartesian product
-//   name = "ud"
+//   sensitivities = ["contact.mu"]       # optional: fields whose dJ*/dθ every case stores, besides
+//                                        # the floating-point fields its own grid sweeps
+//   [[grid]]                             # one or more named designs (src/study/design.hpp)
+//   name = "ud"                          # kind = "grid" (default): a Cartesian product
 //   [grid.axes]                          # one axis per field: list, range, linspace or logspace
 //   "friction.ud_scale" = [0.0, 0.5, 1.0]
 //   "friction.cr" = { logspace = [1.0, 3.0, 5] }       # 10^1 … 10^3, 5 values
@@ -17,6 +19,19 @@
 //   [[grid.zip]]                         # fields varied together (equal lengths), one more axis
 //   "discretization.constraint_instants" = [7, 13, 25]
 //   "discretization.integration_points" = [31, 61, 121]
+//   [[grid]]
+//   name = "sampled"
+//   kind = "sample"                      # method = "random" | "latin_hypercube" | "sobol"
+//   method = "latin_hypercube"
+//   samples = 64
+//   seed = 1
+//   [grid.axes]
+//   "friction.cr" = { log_uniform = [10.0, 200.0] }
+//   "friction.ud_scale" = { uniform = [0.5, 1.5] }
+//   "motion.npj" = { integer = [7, 11] }
+//   [[grid]]
+//   name = "chosen"
+//   points = "design.csv"                # kind = "points": one column per dotted path
 #include <map>
 #include <string>
 #include <vector>
@@ -35,10 +50,11 @@ inline constexpr int kMaxCases = 100000;
 struct StudyCase {
   std::string grid;                          // grid name
   int index = 0;                             // position in the whole study (0-based)
-  std::vector<int> axis_position;            // index along each axis of its grid (for neighbours)
+  std::vector<double> position;              // place in its design's scaled space, [0, 1] per coordinate (neighbours)
   std::vector<std::pair<std::string, std::string>> fields;  // swept dotted path → value as TOML text
   std::string case_toml;                     // the fully resolved case (TOML text)
   std::string hash;                          // 32 hex digits: content hash (see case_hash)
+  std::vector<std::string> sensitivity_fields;  // fields whose dJ*/dθ is stored with the result
 };
 
 struct Study {
@@ -47,6 +63,7 @@ struct Study {
   std::string description;
   std::string text;                          // the study file's text, as read
   std::vector<std::string> swept_fields;     // every field any grid sweeps, in first-seen order
+  std::vector<std::string> sensitivity_fields;  // the study's `sensitivities` list
   std::vector<StudyCase> cases;
 };
 
