@@ -546,6 +546,11 @@ std::vector<Row> table() {
       {"study_max_cases_float", "max_cases"},
       {"study_max_cases_huge_product", "max_cases"},
       {"study_axis_unknown_key", "friction.crr"},
+      {"study_sample_zero", "grid[0].samples"},
+      {"study_sample_lo_above_hi", "grid[0].axes.friction.cr.uniform"},
+      {"study_sample_log_nonpositive", "grid[0].axes.friction.cr.log_uniform"},
+      {"study_points_unknown_column", "study_points_unknown_column.csv:1: column 'friction.crr'"},
+      {"study_points_nan", "study_points_nan.csv:3: column 'friction.cr'"},
   };
   for (const auto& [name, key] : studies)
     add(name, std::string("plan {D}/") + name + ".toml", 2, {std::string(name) + ".toml", key}, "",

@@ -265,7 +265,8 @@ Study load_study(const std::string& path) {
       } catch (const InputError& e) {
         std::string fields;
         for (const auto& [k, v] : sc.fields) fields += (fields.empty() ? "" : ", ") + k + " = " + v;
-        if (!origin.empty()) throw InputError(origin + ": point (" + fields + "): " + e.what());
+        if (!origin.empty())
+          throw InputError(origin + ": point (" + fields + "): " + e.what() + " (grid '" + gname + "' of " + path + ")");
         throw tu::key_error(path, &g, gp.substr(0, gp.size() - 1), "grid '" + gname + "' case " +
                          std::to_string(c) + " (" + fields + "): " + e.what());
       }

@@ -56,24 +56,8 @@ std::shared_ptr<toml::node> cell_value(const std::string& s, const std::string& 
   return std::make_shared<toml::value<std::string>>(s);
 }
 
-}  // namespace
-
-DesignPoints expand_points(const DesignInput& in) {
-  const toml::table& g = *in.grid;
-  const std::string key = in.prefix + "points";
-  const toml::node* pn = g.get("points");
-  if (!pn) throw tu::key_error(in.file, &g, key, "missing: a CSV file of design points");
-  const auto* ps = pn->as_string();
-  if (!ps || ps->get().empty()) throw tu::key_error(in.file, pn, key, "expected the name of a CSV file");
-  const std::filesystem::path p(ps->get());
-  const std::string csv = (p.is_relative() ? std::filesystem::path(in.dir) / p : p).lexically_normal().string();
-  std::string text;
-  try {
-    text = read_input_file(csv, "points file", tu::kMaxInputFileBytes);
-  } catch (const InputError& e) {
-    throw tu::key_error(in.file, pn, key, e.what());
-  }
-
+/// The points of a CSV text (`csv` names it in errors).
+DesignPoints read_points(const DesignInput& in, const std::string& csv, const std::string& text) {
   DesignPoints out;
   std::istringstream lines(text);
   std::string line;
@@ -154,6 +138,33 @@ DesignPoints expand_points(const DesignInput& in) {
     for (size_t r = 0; r < n; ++r) out.position[r][k] = hi > lo ? (v[r] - lo) / (hi - lo) : 0.0;
   }
   return out;
+}
+
+}  // namespace
+
+DesignPoints expand_points(const DesignInput& in) {
+  const toml::table& g = *in.grid;
+  const std::string key = in.prefix + "points";
+  const toml::node* pn = g.get("points");
+  if (!pn) throw tu::key_error(in.file, &g, key, "missing: a CSV file of design points");
+  const auto* ps = pn->as_string();
+  if (!ps || ps->get().empty()) throw tu::key_error(in.file, pn, key, "expected the name of a CSV file");
+  const std::filesystem::path p(ps->get());
+  const std::string csv = (p.is_relative() ? std::filesystem::path(in.dir) / p : p).lexically_normal().string();
+  std::string text;
+  try {
+    text = read_input_file(csv, "points file", tu::kMaxInputFileBytes);
+  } catch (const InputError& e) {
+    throw tu::key_error(in.file, pn, key, e.what());
+  }
+
+  // Errors name the CSV file and line first, then the study key that named the file.
+  const std::string named_by = " (points of " + tu::where(in.file, pn, key) + ")";
+  try {
+    return read_points(in, csv, text);
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + named_by);
+  }
 }
 
 }  // namespace motopt::study
