@@ -58,4 +58,8 @@ const std::vector<DesignEntry>& design_registry();
 /// A copy of a plain TOML value (not a table or an array of tables).
 std::shared_ptr<toml::node> copy_value(const toml::node& n);
 
+/// A table's entries in the order of the file (toml++ iterates tables by key): designs take their
+/// axes as written.
+std::vector<std::pair<std::string, const toml::node*>> entries_in_file_order(const toml::table& t);
+
 }  // namespace motopt::study

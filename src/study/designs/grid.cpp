@@ -118,13 +118,8 @@ DesignPoints expand_grid(const DesignInput& in) {
   if (const toml::node* a = g.get("axes")) {
     const toml::table* at = a->as_table();
     if (!at) throw tu::key_error(path, a, gp + "axes", "expected a table of axes");
-    // In the order of the file (toml++ iterates tables by key): the last axis varies fastest.
-    std::vector<std::pair<std::string, const toml::node*>> ordered;
-    for (const auto& [k, v] : *at) ordered.emplace_back(std::string(k.str()), &v);
-    std::stable_sort(ordered.begin(), ordered.end(), [](const auto& x, const auto& y) {
-      const auto &px = x.second->source().begin, &py = y.second->source().begin;
-      return px.line != py.line ? px.line < py.line : px.column < py.column;
-    });
+    // In the order of the file: the last axis varies fastest.
+    const auto ordered = entries_in_file_order(*at);
     for (const auto& [key, v] : ordered) {
       Axis axis;
       bool log_scale = false;

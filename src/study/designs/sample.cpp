@@ -157,12 +157,7 @@ DesignPoints expand_sample(const DesignInput& in) {
   const toml::table* at = an->as_table();
   if (!at || at->empty()) throw tu::key_error(file, an, gp + "axes", "expected a table of at least one sampled axis");
   // In the order of the file: coordinate k of the unit cube is the k-th axis written.
-  std::vector<std::pair<std::string, const toml::node*>> ordered;
-  for (const auto& [k, v] : *at) ordered.emplace_back(std::string(k.str()), &v);
-  std::stable_sort(ordered.begin(), ordered.end(), [](const auto& x, const auto& y) {
-    const auto &px = x.second->source().begin, &py = y.second->source().begin;
-    return px.line != py.line ? px.line < py.line : px.column < py.column;
-  });
+  const auto ordered = entries_in_file_order(*at);
   DesignPoints out;
   std::vector<SampledAxis> axes;
   for (const auto& [key, v] : ordered) {
