@@ -1,7 +1,7 @@
 """Reading a motopt results database (src/store/schema.md) for the plotting scripts.
 
 Only the Python standard library, numpy and matplotlib (Debian's python3-numpy and
-python3-matplotlib), run with /usr/bin/python3.
+python3-matplotlib), run with /usr/bin/python3; load_frame alone needs pandas (python3-pandas).
 """
 import argparse
 import json
@@ -13,13 +13,15 @@ import sys
 import urllib.parse
 from collections import OrderedDict
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # the newest schema these scripts know
+# Versions read: 2 adds the table `sensitivities` to 1 and changes nothing these scripts read.
+READABLE_SCHEMA_VERSIONS = ("1", "2")
 MAX_TICKS = 15  # an axis with at most this many values has a tick at each
 MAX_LEGEND_CURVES = 12  # more curves than this and the legend would hide the plot
 
 # A case's results as the scripts use them (columns of table results, plus the case status).
-RESULT_COLUMNS = ("ipopt_status", "optimal", "energy", "iterations", "time_total", "time_ipopt",
-                  "time_evaluations", "violation_dense", "tf")
+RESULT_COLUMNS = ("ipopt_status", "optimal", "energy", "objective", "iterations", "time_total",
+                  "time_ipopt", "time_evaluations", "violation_dense", "tf")
 
 
 def fail(message):
@@ -42,8 +44,9 @@ def connect(path):
         fail(f"{path}: not a motopt results database ({e})")
     if meta.get("application") != "motopt":
         fail(f"{path}: not a motopt results database")
-    if meta.get("schema_version") != str(SCHEMA_VERSION):
-        fail(f"{path}: schema version {meta.get('schema_version')}, this script reads {SCHEMA_VERSION}")
+    if meta.get("schema_version") not in READABLE_SCHEMA_VERSIONS:
+        fail(f"{path}: schema version {meta.get('schema_version')}, this script reads "
+             + " or ".join(READABLE_SCHEMA_VERSIONS))
     return conn
 
 
@@ -273,3 +276,163 @@ def plot_metric(ax, grid, group, metric, others, ylabel, all_x, legend=True):
 
 def finite(v):
     return v is not None and isinstance(v, (int, float)) and math.isfinite(v)
+
+
+# --- One run of one grid, in design order (sampled grids, gsa.py) ---------------------------------
+
+def latest_grid_runs(conn, study=None):
+    """Every (study name, grid name) with the latest study run that lists it: a list of dicts
+    {study, grid, study_id, cases, runs}, in the order the studies were first run. A study run
+    again after its cases changed (edited design, new motopt version) has a new `studies` row; its
+    grids are then those of the newest row."""
+    sql = ("SELECT s.id AS study_id, s.name AS study, sc.grid AS grid, COUNT(*) AS n "
+           "FROM study_cases sc JOIN studies s ON s.id = sc.study_id ")
+    params = ()
+    if study is not None:
+        sql += "WHERE s.name = ? "
+        params = (study,)
+    sql += "GROUP BY s.id, sc.grid ORDER BY s.id, MIN(sc.study_index)"
+    runs = OrderedDict()
+    for row in conn.execute(sql, params):
+        key = (row["study"], row["grid"])
+        r = runs.setdefault(key, {"study": row["study"], "grid": row["grid"], "runs": 0})
+        r["study_id"], r["cases"] = row["study_id"], row["n"]
+        r["runs"] += 1
+    if study is not None and not runs:
+        names = [r[0] for r in conn.execute("SELECT DISTINCT name FROM studies ORDER BY id")]
+        fail(f"no study named '{study}' (the database has: {', '.join(names) or 'none'})")
+    return list(runs.values())
+
+
+def pick_grid_run(conn, grid=None, study=None):
+    """The run (from latest_grid_runs) of grid `grid` (the only grid of the database, or of
+    `study`, when None); exits with a one-line error naming the choices when that is not one."""
+    runs = latest_grid_runs(conn, study)
+    names = ", ".join(f"{r['study']}/{r['grid']}" for r in runs) or "none"
+    matches = [r for r in runs if grid is None or r["grid"] == grid]
+    if not matches:
+        fail(f"no grid named '{grid}' (grids: {names})")
+    if len(matches) > 1:
+        what = "several grids" if grid is None else f"grid '{grid}' is in several studies"
+        fail(f"{what} ({', '.join(r['study'] + '/' + r['grid'] for r in matches)}): "
+             + ("choose one with --grid" if grid is None else "choose one with --study"))
+    return matches[0]
+
+
+def load_grid_run(conn, run):
+    """The cases of one grid run (from latest_grid_runs or pick_grid_run) as a Grid, in
+    study_index order and with every index: a case the design lists twice (two sample points
+    equal, so one hash) is there twice. Each case dict also holds its 'study_index'; the Grid has
+    the study's `text` and `file` (as given to motopt run) as study_text, study_file."""
+    sql = ("SELECT sc.study_index AS study_index, sc.fields AS fields, c.id AS id, c.hash AS hash, "
+           "c.status AS status, c.reason AS reason, "
+           + ", ".join(f"r.{k} AS {k}" for k in RESULT_COLUMNS) + " "
+           "FROM study_cases sc JOIN cases c ON c.id = sc.case_id LEFT JOIN results r ON r.case_id = c.id "
+           "WHERE sc.study_id = ? AND sc.grid = ? ORDER BY sc.study_index")
+    g = Grid(run["study"], run["grid"])
+    s = conn.execute("SELECT text, file FROM studies WHERE id = ?", (run["study_id"],)).fetchone()
+    g.study_text, g.study_file = s["text"], s["file"]
+    for row in conn.execute(sql, (run["study_id"], run["grid"])):
+        fields = json.loads(row["fields"], object_pairs_hook=OrderedDict)
+        for f in fields:
+            if f not in g.axes:
+                g.axes.append(f)
+        case = {"fields": fields, "id": row["id"], "hash": row["hash"], "status": row["status"],
+                "reason": row["reason"], "study_index": row["study_index"]}
+        for k in RESULT_COLUMNS:
+            case[k] = row[k]
+        g.cases.append(case)
+    return g
+
+
+def load_frame(db, grid=None, study=None, case_toml=False):
+    """A pandas DataFrame of the view case_results: one row per case, the result columns (NULL →
+    NaN/None where a case has none) and one column per swept field, named by its dotted path.
+
+    With `grid` (and `study` when several studies have a grid of that name), the rows are that
+    grid's cases as its latest study run lists them (study_index order, repeats kept, as
+    load_grid_run), with columns study, grid, study_index in front (those of study_cases, not of
+    the first run that registered the case) and df.attrs["fields"] the grid's swept fields.
+    `db` is a path or a connection from connect(); cases.case_toml is left out unless asked."""
+    import pandas as pd
+    conn = db if isinstance(db, sqlite3.Connection) else connect(db)
+    columns = [r[1] for r in conn.execute("PRAGMA table_info(case_results)")]
+    drop = {"case_id"} | (set() if case_toml else {"case_toml"})
+    if grid is None and study is None:
+        keep = [c for c in columns if c not in drop]
+        sql = "SELECT " + ", ".join(f'cr."{c}"' for c in keep) + " FROM case_results cr ORDER BY cr.id"
+        params = ()
+    else:
+        run = pick_grid_run(conn, grid, study)
+        keep = [c for c in columns if c not in drop | {"grid", "study_index"}]
+        sql = ("SELECT s.name AS study, sc.grid AS grid, sc.study_index AS study_index, "
+               + ", ".join(f'cr."{c}"' for c in keep) + " "
+               "FROM study_cases sc JOIN studies s ON s.id = sc.study_id JOIN case_results cr ON cr.id = sc.case_id "
+               "WHERE sc.study_id = ? AND sc.grid = ? ORDER BY sc.study_index")
+        params = (run["study_id"], run["grid"])
+    cur = conn.execute(sql, params)
+    names = [d[0] for d in cur.description]
+    df = pd.DataFrame([tuple(r) for r in cur.fetchall()], columns=names)
+    if grid is not None or study is not None:
+        fields = []
+        for (text,) in conn.execute("SELECT fields FROM study_cases WHERE study_id = ? AND grid = ?", params):
+            fields += [f for f in json.loads(text, object_pairs_hook=OrderedDict) if f not in fields]
+        df.attrs["fields"] = fields
+    return df
+
+
+# --- Units of case fields and criteria --------------------------------------------------------------
+
+# The criterion's units (results.objective), by criterion.type (src/store/schema.md).
+CRITERION_UNITS = {"energy": "J", "torque_squared": "N²·m²·s", "foot_speed": "m/s", "time": "s"}
+# Used when the repository README (its `motopt keys` table) cannot be read.
+FALLBACK_UNITS = {"friction.cr": "s/rad", "friction.uv": "N·m·s/rad", "friction.ud_scale": "",
+                  "friction.uv_scale": "", "contact.mu": "", "contact.z_surf": "m", "contact.fz_min": "N",
+                  "motion.tf": "s", "motion.tf_min": "s", "motion.tf_max": "s", "motion.npj": ""}
+_KEY_UNITS = None
+
+
+def key_units():
+    """{case-file key: unit} from the table `motopt keys` writes into the repository's README.md
+    ('' for dimensionless, written — there); FALLBACK_UNITS if that file cannot be read."""
+    global _KEY_UNITS
+    if _KEY_UNITS is None:
+        readme = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "README.md")
+        units = {}
+        try:
+            with open(readme, encoding="utf-8") as f:
+                inside = False
+                for line in f:
+                    if "<!-- motopt keys: begin -->" in line:
+                        inside = True
+                    elif "<!-- motopt keys: end -->" in line:
+                        break
+                    elif inside and line.startswith("| `"):
+                        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+                        if len(cells) >= 5:
+                            units[cells[0].strip("`")] = "" if cells[4] == "—" else cells[4]
+        except OSError:
+            pass
+        _KEY_UNITS = units or dict(FALLBACK_UNITS)
+    return _KEY_UNITS
+
+
+def field_unit(path):
+    """The unit of a case field given by its dotted path ('' when dimensionless, None when
+    unknown): `constraints.foot_speed[0].min` is the key `constraints.foot_speed[].min`,
+    `constraints.joint_limits.lower_deg.RLEG_JOINT3` an entry of the table
+    `constraints.joint_limits.lower_deg` (deg)."""
+    units = key_units()
+    generic = re.sub(r"\[\d+\]", "[]", path)
+    for key in (path, generic, generic.rsplit(".", 1)[0]):
+        if key in units:
+            return units[key]
+    if path in FALLBACK_UNITS:
+        return FALLBACK_UNITS[path]
+    return "deg" if re.search(r"_deg(\.|$)", path) else None
+
+
+def field_label(path):
+    """'path (unit)', 'path (dimensionless)' or 'path (unit unknown)'."""
+    u = field_unit(path)
+    return f"{path} ({u})" if u else f"{path} ({'dimensionless' if u == '' else 'unit unknown'})"
