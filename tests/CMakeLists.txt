@@ -18,3 +18,7 @@ if(MOTOPT_BENCH_SOURCES)
   add_executable(motopt_bench ${MOTOPT_BENCH_SOURCES})
   target_link_libraries(motopt_bench PRIVATE motopt_lib benchmark::benchmark)
 endif()
+
+# The analysis scripts' math (Morris, Sobol indices, tornado) against closed forms, with Debian's python3.
+add_test(NAME analysis.test_gsa COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/analysis/test_gsa.py
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
