@@ -177,6 +177,7 @@ void read_case(CaseReader& r, Case& c, const std::string& base_dir) {
 Case parse_case(const toml::table& doc, const std::string& file, const std::string& base_dir) {
   Case c;
   c.file = file;
+  c.base_dir = base_dir;
   CaseReader r(doc, file, base_dir);
   read_case(r, c, base_dir);
   r.prune_empty_sections();

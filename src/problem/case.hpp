@@ -62,6 +62,7 @@ struct SolverOptions {
 
 struct Case {
   std::string file;         // where it came from (for messages), may be "<inline>"
+  std::string base_dir;     // what relative paths in `resolved` resolve against ("" = the working directory)
 
   // [robot]
   std::string urdf, actuators;   // resolved paths
