@@ -43,6 +43,11 @@ nlohmann::ordered_json result_to_json(const SolveResult& r, const Model& model, 
                    num(it.alpha_pr), it.wall});
   j["log_columns"] = {"iter", "restoration", "objective", "inf_pr", "inf_du", "mu", "alpha_pr", "wall"};
   j["log"] = log;
+  nlohmann::ordered_json sens = nlohmann::ordered_json::array();
+  for (const Sensitivity& x : r.sensitivities)
+    sens.push_back({{"field", x.field}, {"value", num(x.value)}, {"method", x.method}, {"regular", x.regular},
+                    {"note", x.note}});
+  j["sensitivities"] = sens;
   return j;
 }
 
@@ -90,6 +95,11 @@ SolveResult result_from_json(const nlohmann::json& j) {
       it.wall = e.at(7).get<double>();
       r.log.push_back(it);
     }
+    if (j.contains("sensitivities"))  // absent in results of earlier versions
+      for (const auto& e : j.at("sensitivities"))
+        r.sensitivities.push_back({e.at("field").get<std::string>(), num_from(e.at("value")),
+                                   e.at("method").get<std::string>(), e.at("regular").get<bool>(),
+                                   e.at("note").get<std::string>()});
     return r;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(std::string("malformed result document: ") + e.what());

@@ -1,6 +1,7 @@
 #pragma once
 // One case → one Ipopt solve (limited-memory BFGS, exact sparse Jacobian) → a result.
 #include <functional>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -38,6 +39,15 @@ class SolveFailed : public std::runtime_error {
   explicit SolveFailed(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// dJ*/dθ of the optimum for one case field θ (solver/sensitivity.hpp; src/problem/README.md §14).
+struct Sensitivity {
+  std::string field;   // dotted path into the case, e.g. friction.cr
+  double value = std::numeric_limits<double>::quiet_NaN();  // criterion units per unit of θ; NaN: none
+  std::string method;  // "lagrangian_central_difference", "lagrangian_one_sided_difference"; "" without a value
+  bool regular = false;  // the optimum meets what the envelope formula needs, as far as checked
+  std::string note;      // one line: why there is no value, why not regular, or why one-sided ("" otherwise)
+};
+
 struct SolveResult {
   std::string status;        // Ipopt's ApplicationReturnStatus name, e.g. "Solve_Succeeded"
   int status_code = 0;
@@ -55,6 +65,7 @@ struct SolveResult {
   int hessian_evaluations = 0;
   int evaluations = 0;
   std::vector<IterationLog> log;
+  std::vector<Sensitivity> sensitivities;  // filled after the solve when asked (solver::sensitivities)
 };
 
 /// Loads the case's robot rooted at its support link.
