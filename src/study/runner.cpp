@@ -25,6 +25,7 @@
 #include "model/errors.hpp"
 #include "model/stop_signal.hpp"
 #include "solver/result_json.hpp"
+#include "solver/sensitivity.hpp"
 
 namespace motopt::study {
 namespace {
@@ -162,6 +163,7 @@ RunSummary run_cases(const Study& study, const std::vector<int>& todo, const std
     const StudyCase& c = study.cases[idx];
     nlohmann::json req = {{"case_toml", c.case_toml}, {"origin", study.file + " [" + c.grid + " #" + std::to_string(c.index) + "]"},
                           {"threads", o.threads_per_job}};
+    req["sensitivities"] = c.sensitivity_fields;
     std::string warm_from;
     if (o.warm_start) {
       if (auto n = nearest_finished(study, c, finished)) {
@@ -307,7 +309,9 @@ int worker_main() {
       opts.warm_start = solver::WarmStart{w.at("x").get<std::vector<double>>(), w.at("z_L").get<std::vector<double>>(),
                                           w.at("z_U").get<std::vector<double>>(), w.at("lambda").get<std::vector<double>>()};
     }
-    const solver::SolveResult r = solver::solve(c, model, opts);
+    solver::SolveResult r = solver::solve(c, model, opts);
+    if (req.contains("sensitivities"))
+      r.sensitivities = solver::sensitivities(c, model, r, req["sensitivities"].get<std::vector<std::string>>());
     std::cout << kResultMarker << solver::result_to_json(r, model).dump() << "\n" << std::flush;
     return 0;
   } catch (const std::exception& e) {

@@ -39,6 +39,7 @@ struct StudyCase {
   std::vector<std::pair<std::string, std::string>> fields;  // swept dotted path → value as TOML text
   std::string case_toml;                     // the fully resolved case (TOML text)
   std::string hash;                          // 32 hex digits: content hash (see case_hash)
+  std::vector<std::string> sensitivity_fields;  // fields whose dJ*/dθ is stored with the result
 };
 
 struct Study {
