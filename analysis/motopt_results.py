@@ -13,7 +13,7 @@ import sys
 import urllib.parse
 from collections import OrderedDict
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # src/store/schema.md; version 2 added table sensitivities, which these scripts do not read
 MAX_TICKS = 15  # an axis with at most this many values has a tick at each
 MAX_LEGEND_CURVES = 12  # more curves than this and the legend would hide the plot
 

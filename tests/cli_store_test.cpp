@@ -432,18 +432,18 @@ TEST_F(CliStoreTest, FilesThatAreNoResultsDatabaseAreRefusedUnchangedByEveryComm
     sqlite3_close(raw);
     files.emplace_back(foreign, "not a motopt results database");
   }
-  const std::string v2 = in_dir("v2");
+  const std::string v1 = in_dir("v1");
   {
-    store::Database db = store::Database::open(v2, store::Access::kWrite);
+    store::Database db = store::Database::open(v1, store::Access::kWrite);
   }
   {
     sqlite3* raw = nullptr;
-    ASSERT_EQ(sqlite3_open(v2.c_str(), &raw), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(raw, "UPDATE meta SET value = '2' WHERE key = 'schema_version'", nullptr, nullptr, nullptr),
+    ASSERT_EQ(sqlite3_open(v1.c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw, "UPDATE meta SET value = '1' WHERE key = 'schema_version'", nullptr, nullptr, nullptr),
               SQLITE_OK);
     sqlite3_close(raw);
   }
-  files.emplace_back(v2, "schema version 2, this motopt reads 1");
+  files.emplace_back(v1, "schema version 1, this motopt reads 2");
 
   const std::string csv = (dir_ / "t.csv").string();
   for (const auto& [path, phrase] : files) {

@@ -134,7 +134,7 @@ TEST_F(StoreTest, NewDatabaseHasMetaSchemaVersionAndWalJournal) {
   EXPECT_EQ(scalar(db, "SELECT value FROM meta WHERE key = 'schema_version'"), std::to_string(kSchemaVersion));
   EXPECT_EQ(scalar(db, "SELECT * FROM pragma_journal_mode"), "wal");
   EXPECT_EQ(scalar(db, "SELECT * FROM pragma_foreign_keys"), "1");
-  for (const char* t : {"studies", "cases", "study_cases", "results", "iterations", "trajectories"})
+  for (const char* t : {"studies", "cases", "study_cases", "results", "iterations", "trajectories", "sensitivities"})
     EXPECT_EQ(scalar(db, std::string("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = '") + t + "'"),
               "1")
         << t;
@@ -346,6 +346,61 @@ TEST_F(StoreTest, RecordResultFailingHalfwayLeavesNothingBehind) {
   EXPECT_EQ(db.status(s.cases[0].hash), "done");
 }
 
+TEST_F(StoreTest, SensitivitiesAreStoredWithTheResultReplacedWithItAndDroppedWhenItFails) {
+  Database db = Database::open(file("r.sqlite"), Access::kWrite);
+  const study::Study s = make_study();
+  db.register_cases(db.begin_study(s), s);
+  const std::string& h = s.cases[0].hash;
+  solver::SolveResult r = fake_result(5, 4, 7.5);
+  r.sensitivities = {{"friction.cr", -1.1533694720000001e-3, "lagrangian_central_difference", true, ""},
+                     {"friction.ud_scale", 0.1 + 0.2, "lagrangian_one_sided_difference", false,
+                      "1 weakly active bound (joint_limits 1); friction.ud_scale = -6.05545445e-06 is refused (…)"},
+                     {"motion.npj", std::nan(""), "", false, "'motion.npj' is not a floating-point number"}};
+  db.record_result(h, r, kJoints, 9, "", 1.0);
+  const std::string id = scalar(db, "SELECT id FROM cases WHERE hash = '" + h + "'");
+  const QueryTable t = db.query("SELECT field, value, method, regular, note, typeof(value), typeof(method) "
+                                "FROM sensitivities WHERE case_id = " + id + " ORDER BY field");
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(std::stod(*t.rows[0][1]), r.sensitivities[0].value);  // the same double
+  EXPECT_EQ(std::stod(*t.rows[1][1]), 0.1 + 0.2);
+  EXPECT_EQ(*t.rows[0][2], "lagrangian_central_difference");
+  EXPECT_EQ(*t.rows[0][3], "1");
+  EXPECT_EQ(*t.rows[1][3], "0");
+  EXPECT_EQ(*t.rows[1][4], r.sensitivities[1].note);
+  EXPECT_EQ(*t.rows[2][5], "null");  // no value: NULL, and no method
+  EXPECT_EQ(*t.rows[2][6], "null");
+  // find_case reads them back as they were.
+  const StoredCase back = db.find_case(id);
+  ASSERT_EQ(back.sensitivities.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    const solver::Sensitivity& a = back.sensitivities[k];
+    const solver::Sensitivity& b = r.sensitivities[k];
+    EXPECT_EQ(a.field, b.field);
+    EXPECT_TRUE(a.value == b.value || (std::isnan(a.value) && std::isnan(b.value))) << a.field;
+    EXPECT_EQ(a.method, b.method);
+    EXPECT_EQ(a.regular, b.regular);
+    EXPECT_EQ(a.note, b.note);
+  }
+
+  // Solved again with other fields: the old rows go.
+  solver::SolveResult again = fake_result(5, 4, 7.0);
+  again.sensitivities = {{"contact.mu", 2.5, "lagrangian_central_difference", true, ""}};
+  db.record_result(h, again, kJoints, 9, "", 1.0);
+  EXPECT_EQ(scalar(db, "SELECT group_concat(field) FROM sensitivities WHERE case_id = " + id), "contact.mu");
+
+  // A write of the sensitivities that fails (last of the transaction) leaves the previous result whole.
+  raw_exec(db.path(), "CREATE TRIGGER no_sensitivities BEFORE INSERT ON sensitivities BEGIN SELECT RAISE(ABORT, 'refused'); END");
+  EXPECT_ANY_THROW(db.record_result(h, r, kJoints, 9, "", 1.0));
+  EXPECT_EQ(scalar(db, "SELECT group_concat(field) FROM sensitivities WHERE case_id = " + id), "contact.mu");
+  EXPECT_EQ(scalar(db, "SELECT energy FROM results WHERE case_id = " + id), "7");
+  raw_exec(db.path(), "DROP TRIGGER no_sensitivities");
+
+  // A later attempt that fails removes them with the result.
+  db.mark_running(h);
+  db.record_failure(h, "timeout", 2.0);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM sensitivities"), "0");
+}
+
 TEST_F(StoreTest, NonFiniteNumbersAreStoredAsNull) {
   Database db = Database::open(file("r.sqlite"), Access::kWrite);
   const study::Study s = make_study();
@@ -540,11 +595,23 @@ TEST_F(StoreTest, DatabaseOfAnotherApplicationIsRejected) {
 }
 
 TEST_F(StoreTest, OtherSchemaVersionIsRejectedNamingBothVersions) {
-  const std::string path = file("v2.sqlite");
+  // A file of version 1 (before the sensitivities table) and one of a later version: refused, not migrated.
+  for (const char* v : {"1", "3"}) {
+    const std::string path = file(std::string("v") + v + ".sqlite");
+    Database::open(path, Access::kWrite);
+    raw_exec(path, std::string("UPDATE meta SET value = '") + v + "' WHERE key = 'schema_version'");
+    const std::string before = slurp(path);
+    expect_open_error(path, false, std::string("schema version ") + v + ", this motopt reads 2");
+    expect_open_error(path, true, std::string("schema version ") + v + ", this motopt reads 2");
+    EXPECT_EQ(slurp(path), before);
+  }
+}
+
+TEST_F(StoreTest, Version2WithoutTheSensitivitiesTableIsRejected) {
+  const std::string path = file("v2_damaged.sqlite");
   Database::open(path, Access::kWrite);
-  raw_exec(path, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
-  expect_open_error(path, false, "schema version 2, this motopt reads 1");
-  expect_open_error(path, true, "schema version 2, this motopt reads 1");
+  raw_exec(path, "DROP TABLE sensitivities");
+  expect_open_error(path, false, "table 'sensitivities' is missing");
 }
 
 TEST_F(StoreTest, EmptyFileIsRejectedUnlessCreating) {

@@ -28,7 +28,7 @@ namespace {
 // Shortest hash prefix `find_case` accepts: 16⁶ ≈ 1.7e7 values, unique in any realistic study.
 constexpr size_t kMinHashPrefix = 6;
 
-// The schema of version 1 (documented column by column in store/schema.md). The swept-field
+// The schema of version 2 (documented column by column in store/schema.md). The swept-field
 // columns of `cases` are added by register_cases.
 constexpr const char* kSchemaSql = R"sql(
 CREATE TABLE meta (
@@ -115,11 +115,22 @@ CREATE TABLE trajectories (
   z_U     TEXT NOT NULL,
   lambda  TEXT NOT NULL
 );
+CREATE TABLE sensitivities (
+  case_id INTEGER NOT NULL REFERENCES cases(id),
+  field   TEXT NOT NULL,
+  value   REAL,
+  method  TEXT,
+  regular INTEGER NOT NULL,
+  note    TEXT NOT NULL,
+  PRIMARY KEY (case_id, field)
+);
 CREATE VIEW case_results AS SELECT * FROM cases LEFT JOIN results ON results.case_id = cases.id;
 )sql";
 
-constexpr std::array<const char*, 7> kTables = {"meta",    "studies",    "cases",       "study_cases",
-                                                "results", "iterations", "trajectories"};
+constexpr std::array<const char*, 8> kTables = {"meta",    "studies",    "cases",        "study_cases",
+                                                "results", "iterations", "trajectories", "sensitivities"};
+// A case's result tables: replaced together when it is solved again, removed when it fails.
+constexpr std::array<const char*, 4> kResultTables = {"results", "iterations", "trajectories", "sensitivities"};
 // The columns of `cases` that are not swept fields (a swept field may not take these names).
 const std::set<std::string> kFixedCaseColumns = {
     "id",         "hash",        "grid",     "study_index", "fields",
@@ -776,7 +787,7 @@ void Database::record_result(const std::string& hash, const solver::SolveResult&
                              double wall_seconds) {
   Transaction tx(db_, path_);
   const int64_t id = case_id(db_, path_, hash);
-  for (const char* table : {"results", "iterations", "trajectories"}) {
+  for (const char* table : kResultTables) {
     Statement del(db_, std::string("DELETE FROM ") + table + " WHERE case_id = ?1", path_);
     del.bind(1, id).run();
   }
@@ -826,6 +837,17 @@ void Database::record_result(const std::string& hash, const solver::SolveResult&
     st.bind(6, json_array(r.z_L)).bind(7, json_array(r.z_U)).bind(8, json_array(r.lambda)).run();
   }
   {
+    // A field listed twice keeps its last value (solver::sensitivities lists each once).
+    Statement st(db_,
+                 "INSERT OR REPLACE INTO sensitivities (case_id, field, value, method, regular, note) "
+                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                 path_);
+    for (const solver::Sensitivity& x : r.sensitivities) {
+      st.bind(1, id).bind(2, x.field).bind(3, x.value).bind_or_null(4, x.method).bind(5, x.regular).bind(6, x.note).run();
+      st.reset();
+    }
+  }
+  {
     Statement st(
         db_,
         "UPDATE cases SET status = 'done', reason = NULL, warm_start_from = ?2, finished_at = ?3, wall_time = ?4 "
@@ -839,7 +861,7 @@ void Database::record_result(const std::string& hash, const solver::SolveResult&
 void Database::record_failure(const std::string& hash, const std::string& reason, double wall_seconds) {
   Transaction tx(db_, path_);
   const int64_t id = case_id(db_, path_, hash);
-  for (const char* table : {"results", "iterations", "trajectories"}) {
+  for (const char* table : kResultTables) {
     Statement del(db_, std::string("DELETE FROM ") + table + " WHERE case_id = ?1", path_);
     del.bind(1, id).run();
   }
@@ -1186,6 +1208,11 @@ StoredCase Database::find_case(const std::string& key) {
       throw InputError(where + "x: holds a value that is not a finite number (a damaged database)");
     c.trajectory = std::move(t);
   }
+  Statement sens(db_, "SELECT field, value, method, regular, note FROM sensitivities WHERE case_id = ?1 ORDER BY field",
+                 path_);
+  sens.bind(1, c.id);
+  while (sens.step())
+    c.sensitivities.push_back({sens.text(0), sens.real(1), sens.text(2), sens.integer(3) != 0, sens.text(4)});
   return c;
 }
 

@@ -14,7 +14,7 @@ struct sqlite3;
 
 namespace motopt::store {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 /// meta.application of a motopt results database.
 inline constexpr const char* kApplication = "motopt";
 /// How long a statement waits for another connection's lock before giving up, ms.
@@ -61,7 +61,7 @@ struct StudySummary {
   Stats iterations, time_total;                    // -, s; done cases
 };
 
-/// A stored case as `motopt export` needs it.
+/// A stored case as `motopt export` and `motopt show DB CASE` need it.
 struct StoredCase {
   int64_t id = 0;
   std::string hash, grid, status, case_toml;
@@ -73,6 +73,8 @@ struct StoredCase {
     std::vector<double> x;  // the optimal variables (MotionProblem layout)
   };
   std::optional<Trajectory> trajectory;
+  /// Its stored dJ*/dθ (table sensitivities), by field name.
+  std::vector<solver::Sensitivity> sensitivities;
 };
 
 /// kReadOnly: query, show, export (SQLITE_OPEN_READONLY; never creates a file, never writes).
@@ -118,7 +120,8 @@ class Database {
   void mark_running(const std::string& hash);
   /// Status pending (an interrupted run). Throws std::logic_error for an unknown hash.
   void mark_pending(const std::string& hash);
-  /// One transaction: result row, iteration log, optimal trajectory (x, multipliers), status done.
+  /// One transaction: result row, iteration log, optimal trajectory (x, multipliers), the
+  /// sensitivities r carries, status done.
   /// A previous result of the case is replaced. `warm_start_from` is a hash or empty (none).
   /// Throws std::logic_error for an unknown hash.
   void record_result(const std::string& hash, const solver::SolveResult& r, const std::vector<std::string>& joints,
