@@ -8,9 +8,11 @@
 
 #include "cli/commands.hpp"
 #include "cli/output.hpp"
+#include "model/clock.hpp"
 #include "model/errors.hpp"
 #include "model/stop_signal.hpp"
 #include "problem/case.hpp"
+#include "solver/sensitivity.hpp"
 #include "solver/solve.hpp"
 
 namespace motopt::cli {
@@ -19,6 +21,7 @@ namespace {
 struct SolveCommandOptions {
   std::string case_file;
   std::vector<std::string> overrides;
+  std::vector<std::string> sensitivities;  // dotted fields whose dJ*/dθ is computed after the solve
   std::string out_dir;
   double rate = 100.0;
   int threads = 0;
@@ -29,6 +32,9 @@ int run_solve(const SolveCommandOptions& o) {
   check_sample_rate(o.rate);
   problem::Case c = problem::load_case(o.case_file, o.overrides);
   check_threads_option(o.threads);
+  // Checked before the solve: a field that cannot have a sensitivity is a usage error.
+  for (const std::string& f : o.sensitivities)
+    if (auto why = solver::sensitivity_field_problem(c, f)) throw InputError("--sensitivity " + f + ": " + *why);
   // One solve alone may use every core (per-instant dynamics and Hessian columns in parallel; the
   // result does not depend on the thread count).
   c.solver.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -55,10 +61,20 @@ int run_solve(const SolveCommandOptions& o) {
     std::fprintf(stderr, "motopt: stopped by a signal after %d iterations; nothing written\n", r.iterations);
     return kExitStopped;
   }
+  const double t_sensitivities = steady_seconds();
+  r.sensitivities = solver::sensitivities(c, model, r, o.sensitivities);
+  const double sensitivity_seconds = steady_seconds() - t_sensitivities;
   problem::MotionProblem problem(c, model);
   write_result_json(dir + "/result.json", c, model, r);
   write_trajectory_csv(dir + "/trajectory.csv", model, problem.sample(r.x.data(), o.rate));
   print_result_summary(std::cout, c, r);
+  print_sensitivities(std::cout, r.sensitivities);
+  if (!r.sensitivities.empty()) {
+    char line[96];
+    std::snprintf(line, sizeof line, "            (%zu field%s in %.3f s)\n", r.sensitivities.size(),
+                  r.sensitivities.size() == 1 ? "" : "s", sensitivity_seconds);
+    std::cout << line;
+  }
   std::cout << "wrote " << dir << "/result.json and " << dir << "/trajectory.csv\n";
   if (!r.optimal) {
     std::fprintf(stderr, "motopt: %s: Ipopt ended with %s, not Optimal Solution Found%s\n", o.case_file.c_str(),
@@ -76,6 +92,8 @@ void add_solve_command(CLI::App& app) {
   sub->add_option("case", o->case_file, "CASE.toml")->required();
   sub->add_option("--set", o->overrides, "override a case key: KEY=VALUE (TOML value), repeatable");
   sub->add_option("--out", o->out_dir, "output directory (default results/<case name>)");
+  sub->add_option("--sensitivity", o->sensitivities,
+                  "after the solve, dJ*/dθ of a case field (dotted path to a number, e.g. friction.cr), repeatable");
   sub->add_option("--rate", o->rate, "trajectory CSV sample rate, Hz (at most 10000)")->capture_default_str();
   sub->add_option("--threads", o->threads, "OpenMP threads (default: all cores; overrides solver.threads)");
   sub->add_flag("--quiet", o->quiet, "no progress line per Ipopt iteration");

@@ -165,8 +165,20 @@ std::string stats_text(const store::Stats& s, const char* format) {
   return buf;
 }
 
-void run_show(const std::string& path) {
+/// `show DB CASE`: the case's status and its stored sensitivities.
+void show_case(store::Database& db, const std::string& key) {
+  const store::StoredCase sc = db.find_case(key);
+  std::cout << db.path() << ": case " << sc.id << " (" << sc.hash << "), grid " << sc.grid << ", " << sc.status << "\n";
+  if (sc.sensitivities.empty()) {
+    std::cout << "no sensitivities stored\n";
+    return;
+  }
+  print_sensitivities(std::cout, sc.sensitivities);
+}
+
+void run_show(const std::string& path, const std::string& case_key) {
   store::Database db = store::Database::open(path, store::Access::kReadOnly);
+  if (!case_key.empty()) return show_case(db, case_key);
   const QueryTable totals = db.query("SELECT status, count(*) FROM cases GROUP BY status ORDER BY status");
   int cases = 0;
   std::string by_status;
@@ -301,9 +313,12 @@ void add_query_command(CLI::App& app) {
 
 void add_show_command(CLI::App& app) {
   auto db = std::make_shared<std::string>();
-  CLI::App* sub = app.add_subcommand("show", "Summarize a results database: each study, its cases and results");
+  auto case_key = std::make_shared<std::string>();
+  CLI::App* sub = app.add_subcommand(
+      "show", "Summarize a results database: each study, its cases and results; or one case and its dJ*/dθ");
   sub->add_option("db", *db, "results database (.sqlite)")->required();
-  sub->callback([db] { run_show(*db); });
+  sub->add_option("case", *case_key, "a case id, or at least 6 hex digits of its hash: its stored sensitivities");
+  sub->callback([db, case_key] { run_show(*db, *case_key); });
 }
 
 void add_export_command(CLI::App& app) {

@@ -12,6 +12,7 @@
 
 #include "model/errors.hpp"
 #include "solver/result_json.hpp"
+#include "solver/sensitivity.hpp"
 
 namespace motopt::cli {
 
@@ -115,6 +116,27 @@ void print_result_summary(std::ostream& os, const problem::Case& c, const solver
   for (const problem::FamilyViolation& v : r.violations) {
     std::snprintf(line, sizeof line, "            %-14s %11.2e   %10.2e\n", v.family.c_str(), v.at_instants, v.dense);
     os << line;
+  }
+}
+
+void print_sensitivities(std::ostream& os, const std::vector<solver::Sensitivity>& s) {
+  if (s.empty()) return;
+  size_t width = 5;
+  for (const solver::Sensitivity& x : s) width = std::max(width, x.field.size());
+  char line[512];
+  std::snprintf(line, sizeof line, "dJ*/dθ      %-*s  %16s  %-9s  %s\n", static_cast<int>(width), "field", "value", "method",
+                "regular  note");
+  os << line;
+  for (const solver::Sensitivity& x : s) {
+    const char* method = x.method == solver::kCentralDifference    ? "central"
+                         : x.method == solver::kOneSidedDifference ? "one-sided"
+                                                                   : "none";
+    char value[32];
+    if (std::isnan(x.value)) std::snprintf(value, sizeof value, "%s", "-");
+    else std::snprintf(value, sizeof value, "%.9e", x.value);
+    std::snprintf(line, sizeof line, "            %-*s  %16s  %-9s  %s", static_cast<int>(width), x.field.c_str(), value,
+                  method, x.regular ? "yes" : "no ");
+    os << line << (x.note.empty() ? "" : "      " + x.note) << "\n";
   }
 }
 

@@ -45,5 +45,8 @@ void write_result_json(const std::string& path, const problem::Case& c, const Mo
 void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void print_result_summary(std::ostream& os, const problem::Case& c, const solver::SolveResult& r);
+/// One line per sensitivity: field, dJ*/dθ (criterion units per unit of the field), method, regular
+/// or not, and its note.
+void print_sensitivities(std::ostream& os, const std::vector<solver::Sensitivity>& s);
 
 }  // namespace motopt::cli
