@@ -23,13 +23,8 @@ inline constexpr const char* kOneSidedDifference = "lagrangian_one_sided_differe
 /// its slack s is at most kWeakSlack (in its own units: rad, m, s, fractions of an envelope or of
 /// the weight) and its multiplier at most kWeakMultiplier · max(1, |J*|) per those units: it may
 /// change activity as θ moves (dJ*/dθ then has a kink), and Ipopt's multiplier is least accurate
-/// there. Below kWeakSlack a bound is active to any precision a case's data have; such a
-/// multiplier prices a move of the bound by kWeakSlack at ≤ 1e-8 |J*|. A bound with both within
-/// kUndecidedFactor of those is undecided at the solve's tolerance (noted, not irregular): on the
-/// kick at tol = 1e-6 every pair has s·|λ| ≈ 1e-6, so none can be seen weakly active; of its 11
-/// undecided pairs (s and λ both ~1e-3) all but one became plainly active or inactive at
-/// tol = 1e-10, that one weakly active (s = 4e-5 rad, λ = 1e-5 J/rad), with 3 more rows that had
-/// looked active (src/problem/README.md §14).
+/// there. A bound with both within kUndecidedFactor of those is undecided at the solve's
+/// tolerance (s·|λ| ≈ μ at Ipopt's end): noted, not irregular (src/problem/README.md §14).
 inline constexpr double kWeakSlack = 1e-4;
 inline constexpr double kWeakMultiplier = 1e-4;
 inline constexpr double kUndecidedFactor = 100.0;
