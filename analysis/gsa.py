@@ -583,9 +583,10 @@ def cmd_sobol(a):
         plt.close(fig)
 
 
-def tornado_rows(conn, case_ids, ranges, method=None):
+def tornado_rows(conn, case_ids, ranges, method=None, log_fields=()):
     """Per field of the table sensitivities for these cases: the implied change of the criterion
-    over the field's range, value × (hi − lo), over the cases with regular = 1 that are done and
+    over the field's range, value × (hi − lo), or for a field in `log_fields` (sampled log-uniform)
+    the linearization in ln θ, θ · value × ln(hi / lo), over the cases with regular = 1 that are done and
     optimal (a sensitivity at an iterate that is not an optimum means nothing: such rows count as
     irregular, note 'case not optimal'). `ranges` is {field: (lo, hi)}; a field without one is
     returned in `skipped`. Returns (rows, skipped), rows sorted by decreasing |median| with keys
@@ -626,7 +627,11 @@ def tornado_rows(conn, case_ids, ranges, method=None):
                "method": entries[0]["method"], "notes": notes}
         if regular:
             der = np.array([e["value"] for e in regular], dtype=float)
-            change = der * (hi - lo)
+            if field in log_fields and lo > 0:
+                theta = np.array([case_value(conn, e["case_id"], field) for e in regular], dtype=float)
+                change = theta * der * math.log(hi / lo)
+            else:
+                change = der * (hi - lo)
             q25, med, q75 = np.percentile(change, [25, 50, 75])
             row.update(median_derivative=float(np.median(der)), median=float(med), q25=float(q25),
                        q75=float(q75), min=float(change.min()), max=float(change.max()))
@@ -636,6 +641,12 @@ def tornado_rows(conn, case_ids, ranges, method=None):
         rows.append(row)
     rows.sort(key=lambda r: (-abs(r["median"]) if math.isfinite(r["median"]) else math.inf, r["field"]))
     return rows, skipped
+
+
+def case_value(conn, case_id, field):
+    """A case's value of a swept field (its column of cases), NaN when it has none."""
+    row = conn.execute(f'SELECT "{field}" FROM cases WHERE id = ?', (case_id,)).fetchone()
+    return float(row[0]) if row is not None and mr.is_number(row[0]) else math.nan
 
 
 def selected_cases(conn, a):
@@ -673,8 +684,13 @@ def cmd_tornado(a):
     title, ids, grid = selected_cases(conn, a)
     fields = [r[0] for r in conn.execute("SELECT DISTINCT field FROM sensitivities")] \
         if conn.execute("SELECT 1 FROM sqlite_master WHERE name = 'sensitivities'").fetchone() else []
-    ranges = field_ranges(conn, ids, fields, dict(a.range or []))
-    rows, skipped = tornado_rows(conn, ids, ranges, a.method)
+    # A sampled grid's ranges are its axes' (not the extremes drawn); log-uniform ones in ln θ.
+    axes = study_axes(grid) if grid is not None else {}
+    given = {p: (x.lo, x.hi) for p, x in axes.items() if p in fields}
+    given.update(dict(a.range or []))
+    ranges = field_ranges(conn, ids, fields, given)
+    log_fields = {p for p, x in axes.items() if x.kind == "log_uniform"}
+    rows, skipped = tornado_rows(conn, ids, ranges, a.method, log_fields)
     unit = criterion_unit(conn, "objective", [{"id": i} for i in ids[:50]])
     if not rows:
         mr.fail(f"no stored sensitivity of {title} with a range"
@@ -695,7 +711,9 @@ def cmd_tornado(a):
             notes = "; ".join(f"{k} ({v})" for k, v in sorted(r["notes"].items(), key=lambda kv: -kv[1]))
             print(f"  {r['field']}: {r['irregular']} case(s) left out (regular = 0, or not optimal): {notes}")
     for r in rows:
-        if r["lo"] > 0 and r["hi"] >= 10 * r["lo"]:
+        if r["field"] in log_fields:
+            print(f"  {r['field']}: log-uniform, so linearized in ln θ: ΔJ = θ · dJ*/dθ × ln(hi / lo)")
+        elif r["field"] not in axes and r["lo"] > 0 and r["hi"] >= 10 * r["lo"]:
             print(f"  {r['field']}: the range spans {math.log10(r['hi'] / r['lo']):.1f} decades; a derivative at one "
                   "point extrapolated over it is a poor guide (see scatter, morris)")
     if skipped:

@@ -480,6 +480,19 @@ class Tornado(Temp):
         self.assertAlmostEqual(rb["q75"], -1.5)
         self.assertEqual(ra["notes"], {"weakly active bound": 1, "case not optimal": 1})
 
+    def test_log_uniform_fields_are_linearized_in_log_theta(self):
+        # J = 3 ln θ: θ dJ*/dθ = 3 at every θ, so ΔJ over [lo, hi] is exactly 3 ln(hi / lo), where
+        # the linear rule dJ*/dθ × (hi − lo) would give 3 (hi − lo)/θ, different at each case.
+        thetas = [2.0, 5.0, 40.0]
+        make_db(self.path("log.sqlite"), {"g": [{"fields": {"c": t}, "energy": 3 * math.log(t)} for t in thetas]},
+                sensitivities=[(i + 1, "c", 3.0 / t, "envelope", 1, None) for i, t in enumerate(thetas)])
+        conn = mr.connect(self.path("log.sqlite"))
+        rows, _ = gsa.tornado_rows(conn, [1, 2, 3], {"c": (1.0, 100.0)}, log_fields={"c"})
+        self.assertAlmostEqual(rows[0]["median"], 3 * math.log(100.0))
+        self.assertAlmostEqual(rows[0]["q25"], rows[0]["q75"])
+        rows, _ = gsa.tornado_rows(conn, [1, 2, 3], {"c": (1.0, 100.0)})
+        self.assertAlmostEqual(rows[0]["median"], 3.0 / 5.0 * 99.0)
+
     def test_command_with_a_given_range(self):
         self.make()
         out, status = run_cli("tornado", self.path("t.sqlite"), "--grid", "g", "--range", "contact.mu=0.5:1.5",
