@@ -18,6 +18,7 @@
 #include "store/database.hpp"
 #include "store/runner_lock.hpp"
 #include "study/runner.hpp"
+#include "study/shard.hpp"
 #include "study/study.hpp"
 
 namespace motopt::cli {
@@ -65,13 +66,33 @@ std::string csv_cell(const nlohmann::json& v) {
   return q + "\"";
 }
 
-void run_plan(const std::string& file, const std::string& format) {
-  const study::Study s = study::load_study(file);
+/// A study, or one shard of its cases with --shard (parsed first: a bad value is refused before
+/// the study is read).
+struct ShardedStudy {
+  study::Study study;
+  std::optional<study::Shard> shard;
+  size_t all_cases = 0;  // the whole study's
+};
+
+ShardedStudy load_sharded(const std::string& file, const std::optional<std::string>& shard) {
+  ShardedStudy r;
+  if (shard) r.shard = study::parse_shard(*shard, study::process_environment());
+  r.study = study::load_study(file);
+  r.all_cases = r.study.cases.size();
+  if (r.shard) r.study = study::select_shard(std::move(r.study), *r.shard);
+  return r;
+}
+
+void run_plan(const std::string& file, const std::string& format, const std::optional<std::string>& shard) {
+  const ShardedStudy loaded = load_sharded(file, shard);
+  const study::Study& s = loaded.study;
   std::set<std::string> unique;
   for (const auto& c : s.cases) unique.insert(c.hash);
   if (format == "text") {
-    std::printf("study %s: %zu cases (%zu distinct)%s%s\n", s.name.c_str(), s.cases.size(), unique.size(),
-                s.description.empty() ? "" : " — ", s.description.c_str());
+    const std::string which = loaded.shard ? ", shard " + study::to_string(*loaded.shard) : "";
+    const std::string of = loaded.shard ? " of " + std::to_string(loaded.all_cases) : "";
+    std::printf("study %s%s: %zu%s cases (%zu distinct)%s%s\n", s.name.c_str(), which.c_str(), s.cases.size(),
+                of.c_str(), unique.size(), s.description.empty() ? "" : " — ", s.description.c_str());
     std::printf("%5s  %-12s  %-12s  %s\n", "#", "grid", "hash", "fields");
     for (const auto& c : s.cases)
       std::printf("%5d  %-12s  %-12s  %s\n", c.index, c.grid.c_str(), c.hash.substr(0, 12).c_str(), fields_text(c).c_str());
@@ -147,13 +168,19 @@ int count_rows(store::Database& db, const std::string& sql) {
 
 struct RunCommandOptions {
   std::string study_file, db_path;
+  std::optional<std::string> shard;  // --shard: "i/N" or "auto"; none: the whole study
   int jobs = 0, threads = 0;  // threads 0: the cores left over by the jobs
   double timeout = 900.0;
   bool retry_failed = false, warm_start = false, quiet = false, strict = false;
 };
 
 int run_run(const RunCommandOptions& o) {
-  const study::Study s = study::load_study(o.study_file);
+  // A shard's run registers and solves its cases only (the study's row records the study).
+  const ShardedStudy loaded = load_sharded(o.study_file, o.shard);
+  const study::Study& s = loaded.study;
+  if (loaded.shard)
+    std::fprintf(stderr, "motopt: shard %s: %zu of the study's %zu case(s)\n", study::to_string(*loaded.shard).c_str(),
+                 s.cases.size(), loaded.all_cases);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   if (o.jobs < 0 || o.jobs > study::kMaxJobs)
     throw InputError("--jobs: must be in [1, " + std::to_string(study::kMaxJobs) + "] (default: all cores), got " +
@@ -191,7 +218,7 @@ int run_run(const RunCommandOptions& o) {
     } else if (st == "failed" && !o.retry_failed) {
       ++skipped_failed;
     } else if (queued.insert(c.hash).second) {
-      todo.push_back(c.index);
+      todo.push_back(static_cast<int>(&c - s.cases.data()));  // run_cases takes positions (a shard's ≠ indices)
     }
   }
   std::fprintf(stderr, "motopt: study %s: %zu case(s), %d already done, %d failed earlier%s, %zu to solve with %d job(s) → %s\n",
@@ -254,12 +281,14 @@ int run_run(const RunCommandOptions& o) {
 void add_plan_command(CLI::App& app) {
   auto file = std::make_shared<std::string>();
   auto format = std::make_shared<std::string>("text");
+  auto shard = std::make_shared<std::optional<std::string>>();
   CLI::App* sub = app.add_subcommand("plan", "Expand a study file and print its cases without solving");
   sub->add_option("study", *file, "STUDY.toml")->required();
   sub->add_option("--format", *format, "text (a table), csv (index, grid, hash, one column per swept field) or json")
       ->check(CLI::IsMember({"text", "csv", "json"}))
       ->capture_default_str();
-  sub->callback([file, format] { run_plan(*file, *format); });
+  sub->add_option("--shard", *shard, "only the cases of shard i of N, as `run --shard` takes them (i/N or auto)");
+  sub->callback([file, format, shard] { run_plan(*file, *format, *shard); });
 }
 
 void add_run_command(CLI::App& app) {
@@ -273,6 +302,9 @@ void add_run_command(CLI::App& app) {
   sub->add_flag("--retry-failed", o->retry_failed, "solve again the cases that failed before");
   sub->add_flag("--warm-start", o->warm_start, "start each case from its nearest finished neighbour in the grid");
   sub->add_flag("--quiet", o->quiet, "no progress line");
+  sub->add_option("--shard", o->shard,
+                  "solve only shard i of N (0-based, by case hash): i/N, or auto (SLURM_ARRAY_TASK_ID − "
+                  "SLURM_ARRAY_TASK_MIN of SLURM_ARRAY_TASK_COUNT)");
   sub->add_flag("--strict", o->strict, "exit 4 when a case of the study ended without Optimal Solution Found");
   sub->callback([o] {
     if (const int code = run_run(*o); code != 0) throw ExitCode{code};
