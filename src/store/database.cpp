@@ -1216,4 +1216,29 @@ StoredCase Database::find_case(const std::string& key) {
   return c;
 }
 
+void Database::add_swept_columns(const std::vector<std::string>& fields, const std::string& origin) {
+  study::Study s;
+  s.file = origin;
+  s.swept_fields = fields;
+  ensure_swept_columns(s);
+}
+
+void Database::fill_swept_columns(int64_t id, const std::vector<std::string>& fields) {
+  if (fields.empty()) return;
+  std::optional<toml::table> doc;
+  {
+    Statement st(db_, "SELECT case_toml FROM cases WHERE id = ?1", path_);
+    st.bind(1, id);
+    if (!st.step()) throw std::logic_error(path_ + ": fill_swept_columns: no case with id " + std::to_string(id));
+    doc = parse_or_null(st.text(0));
+  }
+  std::string set_sql;
+  for (size_t k = 0; k < fields.size(); ++k)
+    set_sql += (k ? ", " : "") + quote_identifier(fields[k]) + " = ?" + std::to_string(k + 1);
+  const int id_param = static_cast<int>(fields.size()) + 1;
+  Statement up(db_, "UPDATE cases SET " + set_sql + " WHERE id = ?" + std::to_string(id_param), path_);
+  for (size_t k = 0; k < fields.size(); ++k) bind_value(up, static_cast<int>(k) + 1, value_at_path(doc, fields[k]));
+  up.bind(id_param, id).run();
+}
+
 }  // namespace motopt::store

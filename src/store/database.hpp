@@ -147,6 +147,17 @@ class Database {
   /// when no case or several cases match.
   StoredCase find_case(const std::string& id_or_hash_prefix);
 
+  // For src/store/merge.cpp, which copies rows between databases in its own transactions.
+  /// The SQLite connection.
+  sqlite3* handle() const { return db_; }
+  /// Makes each field a column of `cases`, filled for every case from its resolved TOML, as
+  /// register_cases does for a study's swept fields (InputError naming `origin` for a field named
+  /// like a fixed column). Runs in the caller's transaction.
+  void add_swept_columns(const std::vector<std::string>& fields, const std::string& origin);
+  /// Sets the case's column of each field to the field's value in its resolved TOML (NULL when it
+  /// has none), what register_cases stores for a field the case's grid does not sweep.
+  void fill_swept_columns(int64_t case_id, const std::vector<std::string>& fields);
+
  private:
   Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
   void ensure_swept_columns(const study::Study& s);
