@@ -445,7 +445,21 @@ std::vector<Row> table() {
     add("show_db_" + v, "show {DB}", 2, {"{DBNAME}"}, v);
     add("export_db_" + v, "export {DB} 1 --csv {OUT}/t.csv", 2, {"{DBNAME}"}, v);
     if (v != "empty") add("run_db_" + v, "run {TSTUDY} --db {DB} --jobs 1 --quiet", 2, {"{DBNAME}"}, v);
+    // merge: as an input (OUT is not made), and as the output (an empty file is a new database).
+    add("merge_in_db_" + v, "merge {OUT}/m.sqlite {DB}", 2, {"{DBNAME}"}, v);
+    if (v != "empty") add("merge_out_db_" + v, "merge {DB} {OTHER}", 2, {"{DBNAME}"}, v);
   }
+  add("merge_ok", "merge {OUT}/m.sqlite {DB}", 0, {"1 case(s) added"}, "good");
+  add("merge_same_ok", "merge {DB} {OTHER}", 0, {"0 case(s) added, 0 replaced by a better result, 1 kept"}, "good");
+  add("merge_into_itself", "merge {DB} {DB}", 2, {"{DBNAME}", "is the output database"}, "good");
+  add("merge_without_input", "merge {DB}", 2, {"inputs"}, "good");
+  add("merge_in_missing", "merge {OUT}/m.sqlite {T}/no_such.sqlite", 2, {"no_such.sqlite"});
+  add("merge_in_directory", "merge {OUT}/m.sqlite {T}/dir.sqlite", 2, {"dir.sqlite"});
+  add("merge_out_directory", "merge {T}/dir.sqlite {DB}", 2, {"dir.sqlite"}, "good");
+  add("merge_out_under_file", "merge {T}/regular_file/m.sqlite {DB}", 2, {"regular_file"}, "good");
+  for (const std::string bad : {"1/1", "-1/2", "a/b", "1/0", "1", "1/2/3", "0/100001"})
+    add("run_shard_" + replace_all(replace_all(replace_all(bad, "/", "_of_"), "-", "minus"), ".", "_"),
+        "run {TSTUDY} --jobs 1 --quiet --shard " + bad + " --db {OUT}/r.sqlite", 2, {"--shard: '" + bad + "'"});
   for (const std::string v : {"x_garbage", "x_overflow", "x_null", "x_object", "joints_garbage"})
     add("export_db_" + v, "export {DB} 1 --csv {OUT}/t.csv", 2, {"{DBNAME}", "damaged"}, v);
   add("query_db_directory", "query {T}/dir.sqlite \"SELECT 1\"", 2, {"dir.sqlite"});
@@ -905,6 +919,7 @@ TEST(MalformedInputEveryCommand, ExitsWithADocumentedStatus) {
     commands.push_back("query " + shell_quote(p) + " \"SELECT * FROM cases\"");
     commands.push_back("show " + shell_quote(p));
     commands.push_back("export " + shell_quote(p) + " 1 --csv " + fresh(".csv") + " --links " + fresh(".csv"));
+    commands.push_back("merge " + fresh(".sqlite") + " " + shell_quote(p));
   };
 
   for (const auto& entry : fs::directory_iterator(fs::path(MOTOPT_SOURCE_DIR) / d)) {
