@@ -173,7 +173,8 @@ std::map<std::string, std::vector<std::string>> dump(const fs::path& db) {
 }
 
 /// What a solve determines about each case, by hash, without ids, times or hosts: the case row
-/// (its swept-field columns included), its result, its iteration log and its trajectory.
+/// (its swept-field columns included), its result, its iteration log, its trajectory and its
+/// sensitivities.
 std::map<std::string, std::string> solved_cases(const fs::path& db) {
   std::map<std::string, std::string> out;
   const std::string swept = "\"friction.cr\", \"constraints.joint_limits.lower_deg.RLEG_JOINT3\"";
@@ -190,6 +191,8 @@ std::map<std::string, std::string> solved_cases(const fs::path& db) {
                    "JOIN cases c ON c.id = i.case_id ORDER BY c.hash, i.rowid");
   add("trajectory", "SELECT c.hash, joints, npj, t.tf, x, z_L, z_U, lambda FROM trajectories t "
                     "JOIN cases c ON c.id = t.case_id");
+  add("sensitivity", "SELECT c.hash, field, value, method, regular, note FROM sensitivities s "
+                     "JOIN cases c ON c.id = s.case_id ORDER BY c.hash, field");
   return out;
 }
 
@@ -417,6 +420,7 @@ TEST(CliMergeTest, TwoShardsMergedIntoANewDatabaseEqualTheUnshardedRun) {
     EXPECT_TRUE(contains(text, "\ntrajectory")) << text;
   }
   EXPECT_EQ(one(m.db, "SELECT count(*) FROM iterations"), one(r.whole, "SELECT count(*) FROM iterations"));
+  EXPECT_NE(one(m.db, "SELECT count(*) FROM sensitivities"), "0");  // ci-small's swept floats: compared above
   // One study row, as the unsharded run has, listing the same cases at the same indices.
   const std::string links = "SELECT s.name, s.file, s.text, sc.grid, sc.study_index, sc.fields, c.hash FROM studies s "
                             "JOIN study_cases sc ON sc.study_id = s.id JOIN cases c ON c.id = sc.case_id ORDER BY 5";
@@ -516,7 +520,8 @@ TEST(CliMergeTest, AnotherStudyOrSchemaVersionIsOneLineAndNoDatabaseChanges) {
   }
   const fs::path v2 = dir / "in" / "v2.sqlite";
   fs::copy_file(r.shards[0], v2);
-  sql_exec(v2, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  const std::string other = std::to_string(store::kSchemaVersion + 1), ours = std::to_string(store::kSchemaVersion);
+  sql_exec(v2, "UPDATE meta SET value = '" + other + "' WHERE key = 'schema_version'");
   const fs::path out = copy_of(m.db, "refused_out");
   const auto out_before = folder(out.parent_path()), in_before = folder(dir / "in");
   const std::string shard1 = shell_quote(r.shards[r.auto_shard].string());
@@ -525,16 +530,16 @@ TEST(CliMergeTest, AnotherStudyOrSchemaVersionIsOneLineAndNoDatabaseChanges) {
   expect_one_line_error(run_motopt("merge " + shell_quote(out.string()) + " " + shell_quote(foreign.string())),
                         out.string() + ": holds study 'ci-small', not the inputs' study 'ci-two'");
   expect_one_line_error(run_motopt("merge " + shell_quote(out.string()) + " " + shell_quote(v2.string())),
-                        v2.string() + ": schema version 2, this motopt reads " + std::to_string(store::kSchemaVersion));
+                        v2.string() + ": schema version " + other + ", this motopt reads " + ours);
   expect_one_line_error(run_motopt("merge " + shell_quote(out.string()) + " " + shell_quote(out.string())),
                         out.string() + ": is the output database");
   EXPECT_EQ(folder(out.parent_path()), out_before);
   EXPECT_EQ(folder(dir / "in"), in_before);
   // An OUT of another schema version is refused too, and a missing OUT is not made.
-  sql_exec(out, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  sql_exec(out, "UPDATE meta SET value = '" + other + "' WHERE key = 'schema_version'");
   const auto v2_out = folder(out.parent_path());
   expect_one_line_error(run_motopt("merge " + shell_quote(out.string()) + " " + shard1),
-                        out.string() + ": schema version 2, this motopt reads " + std::to_string(store::kSchemaVersion));
+                        out.string() + ": schema version " + other + ", this motopt reads " + ours);
   EXPECT_EQ(folder(out.parent_path()), v2_out);
   const fs::path missing = dir / "new.sqlite";
   expect_one_line_error(run_motopt("merge " + shell_quote(missing.string()) + " " + shard1 + " " + shell_quote(foreign.string())),

@@ -1,8 +1,8 @@
 // Merging results databases (src/store/merge.cpp) on hand-made databases: shards of one run
 // become one study row with all their cases, merging again changes no row, the better result
-// wins with all its rows (sensitivities too, when both have the table), swept-field columns of
-// either side are filled for the other's cases, and every refusal (another study, another schema
-// version, several studies, the output itself, a locked output) leaves every file as it was.
+// wins with all its rows (sensitivities too), swept-field columns of either side are filled for
+// the other's cases, and every refusal (another study, another schema version, several studies,
+// the output itself, a locked output) leaves every file as it was.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <unistd.h>
@@ -85,6 +85,7 @@ solver::SolveResult result(double objective, bool optimal = true, int iterations
 }
 
 const std::vector<std::string> kJoints = {"J0", "J1", "J2"};
+const std::string kOurs = std::to_string(kSchemaVersion), kOther = std::to_string(kSchemaVersion + 1);
 
 /// A database holding `s` registered, then `fill` run on it.
 template <class F>
@@ -332,25 +333,22 @@ TEST_F(MergeTest, TheBetterResultWinsWithAllItsRowsAndTiesKeepOuts) {
   const study::Study s = make_study();
   // OUT: 0 optimal 5.0, 1 optimal 5.0, 2 failed, 3 optimal 5.0 (with sensitivities), 4th... each
   // case against one input's variant.
-  const std::string sens =
-      "CREATE TABLE sensitivities (case_id INTEGER REFERENCES cases(id), field TEXT, value REAL, method TEXT, "
-      "regular INTEGER, note TEXT, PRIMARY KEY (case_id, field));";
   make_db(out(), s, [&](Database& db) {
     db.record_result(kHashes[0], result(5.0), kJoints, 9, "", 1.0);
     db.record_result(kHashes[1], result(5.0), kJoints, 9, "", 1.0);
     db.record_failure(kHashes[2], "worker crashed", 1.0);
     db.record_result(kHashes[3], result(5.0, true, 2), kJoints, 9, "", 1.0);
   });
-  raw_exec(out(), sens + "INSERT INTO sensitivities SELECT id, 'friction.cr', 0.25, 'kkt', 1, NULL FROM cases "
-                         "WHERE status = 'done';");
+  // Sensitivities written by hand (the solver's need a real problem), in both databases.
+  raw_exec(out(), "INSERT INTO sensitivities SELECT id, 'friction.cr', 0.25, 'kkt', 1, '' FROM cases WHERE status = 'done'");
   make_db(in("x.sqlite"), s, [&](Database& db) {
     db.record_result(kHashes[0], result(4.5, true, 6), kJoints, 9, "", 7.0);  // lower objective: taken
     db.record_result(kHashes[1], result(1.0, false, 9), kJoints, 9, "", 7.0); // not optimal: OUT's kept
     db.record_result(kHashes[2], result(8.0, false, 5), kJoints, 9, "", 7.0); // a result beats a failure
     db.record_result(kHashes[3], result(5.0, true, 8), kJoints, 9, "", 7.0);  // a tie: OUT's kept
   });
-  raw_exec(in("x.sqlite"), sens + "INSERT INTO sensitivities SELECT id, 'friction.cr', -1.5, 'differences', 0, 'x' "
-                                  "FROM cases WHERE hash = '" + kHashes[0] + "';");
+  raw_exec(in("x.sqlite"), std::string("INSERT INTO sensitivities SELECT id, 'friction.cr', -1.5, 'differences', 0, "
+                                       "'x' FROM cases WHERE hash = '") + kHashes[0] + "'");
   const std::string before0 = case_rows(in("x.sqlite"), kHashes[0]), before2 = case_rows(in("x.sqlite"), kHashes[2]);
   const std::string kept1 = case_rows(out(), kHashes[1]), kept3 = case_rows(out(), kHashes[3]);
   ASSERT_NE(case_rows(out(), kHashes[0]), before0);
@@ -369,8 +367,7 @@ TEST_F(MergeTest, TheBetterResultWinsWithAllItsRowsAndTiesKeepOuts) {
   EXPECT_EQ(case_rows(out(), kHashes[3]), kept3);
   EXPECT_EQ(one(out(), "SELECT count(*) FROM iterations"), std::to_string(6 + 3 + 5 + 2));
 
-  // Again: nothing changes; and an input without the sensitivities table still merges (the table
-  // is copied only when both have it), replacing a case's sensitivities with none.
+  // Again: nothing changes; and a better result without sensitivities replaces a case's with none.
   const auto merged = dump(out());
   merge(out(), {in("x.sqlite")});
   EXPECT_EQ(dump(out()), merged);
@@ -427,7 +424,7 @@ TEST_F(MergeTest, OtherSchemaVersionsSeveralStudiesNoStudyAndTheOutputItselfAreR
   make_shards();
   merge(out(), {in("a.sqlite")});
   fs::copy_file(in("b.sqlite"), in("v2.sqlite"));
-  raw_exec(in("v2.sqlite"), "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  raw_exec(in("v2.sqlite"), "UPDATE meta SET value = '" + kOther + "' WHERE key = 'schema_version'");
   fs::copy_file(in("b.sqlite"), in("two.sqlite"));
   {
     Database db = Database::open(in("two.sqlite"), Access::kWrite);
@@ -441,7 +438,7 @@ TEST_F(MergeTest, OtherSchemaVersionsSeveralStudiesNoStudyAndTheOutputItselfAreR
   const auto before = folder(dir_ / "out");
   const auto inputs = folder(dir_ / "in");
   for (const auto& [input, message] : std::vector<std::pair<std::string, std::string>>{
-           {in("v2.sqlite"), in("v2.sqlite") + ": schema version 2, this motopt reads " + std::to_string(kSchemaVersion)},
+           {in("v2.sqlite"), in("v2.sqlite") + ": schema version " + kOther + ", this motopt reads " + kOurs},
            {in("two.sqlite"), in("two.sqlite") + ": holds runs of several studies ('fake', 'other'); merge takes the "
                                                  "databases of one study"},
            {in("none.sqlite"), in("none.sqlite") + ": holds no study run (nothing to merge)"},
@@ -454,10 +451,10 @@ TEST_F(MergeTest, OtherSchemaVersionsSeveralStudiesNoStudyAndTheOutputItselfAreR
   EXPECT_EQ(folder(dir_ / "out"), before);
   EXPECT_EQ(folder(dir_ / "in"), inputs);
   // OUT of another schema version, or not a motopt database: refused, unchanged.
-  raw_exec(out(), "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  raw_exec(out(), "UPDATE meta SET value = '" + kOther + "' WHERE key = 'schema_version'");
   const auto v2 = folder(dir_ / "out");
   EXPECT_EQ(error_of([&] { merge(out(), {in("b.sqlite")}); }),
-            out() + ": schema version 2, this motopt reads " + std::to_string(kSchemaVersion));
+            out() + ": schema version " + kOther + ", this motopt reads " + kOurs);
   EXPECT_EQ(folder(dir_ / "out"), v2);
   std::ofstream(out("text.sqlite")) << "not a database\n";
   EXPECT_EQ(error_of([&] { merge(out("text.sqlite"), {in("b.sqlite")}); }).rfind(out("text.sqlite") + ": not a motopt", 0), 0u);

@@ -129,8 +129,6 @@ CREATE VIEW case_results AS SELECT * FROM cases LEFT JOIN results ON results.cas
 
 constexpr std::array<const char*, 8> kTables = {"meta",    "studies",    "cases",        "study_cases",
                                                 "results", "iterations", "trajectories", "sensitivities"};
-// A case's result tables: replaced together when it is solved again, removed when it fails.
-constexpr std::array<const char*, 4> kResultTables = {"results", "iterations", "trajectories", "sensitivities"};
 // The columns of `cases` that are not swept fields (a swept field may not take these names).
 const std::set<std::string> kFixedCaseColumns = {
     "id",         "hash",        "grid",     "study_index", "fields",

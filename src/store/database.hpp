@@ -1,6 +1,7 @@
 #pragma once
 // The results database (SQLite): one writer (the study runner), WAL, one transaction per finished
 // case, a schema version. See store/schema.md for the tables.
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -15,6 +16,9 @@ struct sqlite3;
 namespace motopt::store {
 
 inline constexpr int kSchemaVersion = 2;
+/// A case's result tables (a `case_id` column, one or more rows per case): replaced together when
+/// it is solved again, removed when it fails, moved together by `motopt merge` (store/merge.hpp).
+inline constexpr std::array<const char*, 4> kResultTables = {"results", "iterations", "trajectories", "sensitivities"};
 /// meta.application of a motopt results database.
 inline constexpr const char* kApplication = "motopt";
 /// How long a statement waits for another connection's lock before giving up, ms.

@@ -287,11 +287,11 @@ MergeCounts merge_one(Database& out_db, Database& in_db, const std::string& stud
   std::vector<size_t> state_cols;
   for (const char* c : kStateColumns) state_cols.push_back(column_index(in_cols, c, i, "cases"));
 
-  // per-case tables both have; OUT's rows of a replaced case go from every one OUT has
+  // a case's result tables (kResultTables) both have; a replaced case's go from every one OUT has
   const std::set<std::string> in_tables = table_names(i), out_tables = table_names(o);
   std::vector<TableCopy> copies;
   std::vector<std::unique_ptr<Stmt>> erase;
-  for (const char* t : kPerCaseTables) {
+  for (const char* t : kResultTables) {
     if (!out_tables.count(t)) continue;
     erase.push_back(std::make_unique<Stmt>(o, std::string("DELETE FROM ") + quote_identifier(t) + " WHERE case_id = ?1"));
     if (!in_tables.count(t)) continue;

@@ -8,11 +8,6 @@
 
 namespace motopt::store {
 
-/// Tables with one or more rows per case (a `case_id` column), which move with their case: a
-/// case's rows are all taken from the same database. A table is copied when both databases have
-/// it (a table added by a later schema version is one more entry here).
-inline constexpr const char* kPerCaseTables[] = {"results", "iterations", "trajectories", "sensitivities"};
-
 /// A case's state in one database, as the merge rule compares them.
 struct CaseOutcome {
   std::string status;      // pending, running, done or failed
