@@ -129,8 +129,6 @@ CREATE VIEW case_results AS SELECT * FROM cases LEFT JOIN results ON results.cas
 
 constexpr std::array<const char*, 8> kTables = {"meta",    "studies",    "cases",        "study_cases",
                                                 "results", "iterations", "trajectories", "sensitivities"};
-// A case's result tables: replaced together when it is solved again, removed when it fails.
-constexpr std::array<const char*, 4> kResultTables = {"results", "iterations", "trajectories", "sensitivities"};
 // The columns of `cases` that are not swept fields (a swept field may not take these names).
 const std::set<std::string> kFixedCaseColumns = {
     "id",         "hash",        "grid",     "study_index", "fields",
@@ -1214,6 +1212,31 @@ StoredCase Database::find_case(const std::string& key) {
   while (sens.step())
     c.sensitivities.push_back({sens.text(0), sens.real(1), sens.text(2), sens.integer(3) != 0, sens.text(4)});
   return c;
+}
+
+void Database::add_swept_columns(const std::vector<std::string>& fields, const std::string& origin) {
+  study::Study s;
+  s.file = origin;
+  s.swept_fields = fields;
+  ensure_swept_columns(s);
+}
+
+void Database::fill_swept_columns(int64_t id, const std::vector<std::string>& fields) {
+  if (fields.empty()) return;
+  std::optional<toml::table> doc;
+  {
+    Statement st(db_, "SELECT case_toml FROM cases WHERE id = ?1", path_);
+    st.bind(1, id);
+    if (!st.step()) throw std::logic_error(path_ + ": fill_swept_columns: no case with id " + std::to_string(id));
+    doc = parse_or_null(st.text(0));
+  }
+  std::string set_sql;
+  for (size_t k = 0; k < fields.size(); ++k)
+    set_sql += (k ? ", " : "") + quote_identifier(fields[k]) + " = ?" + std::to_string(k + 1);
+  const int id_param = static_cast<int>(fields.size()) + 1;
+  Statement up(db_, "UPDATE cases SET " + set_sql + " WHERE id = ?" + std::to_string(id_param), path_);
+  for (size_t k = 0; k < fields.size(); ++k) bind_value(up, static_cast<int>(k) + 1, value_at_path(doc, fields[k]));
+  up.bind(id_param, id).run();
 }
 
 }  // namespace motopt::store

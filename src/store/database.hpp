@@ -1,6 +1,7 @@
 #pragma once
 // The results database (SQLite): one writer (the study runner), WAL, one transaction per finished
 // case, a schema version. See store/schema.md for the tables.
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -15,6 +16,9 @@ struct sqlite3;
 namespace motopt::store {
 
 inline constexpr int kSchemaVersion = 2;
+/// A case's result tables (a `case_id` column, one or more rows per case): replaced together when
+/// it is solved again, removed when it fails, moved together by `motopt merge` (store/merge.hpp).
+inline constexpr std::array<const char*, 4> kResultTables = {"results", "iterations", "trajectories", "sensitivities"};
 /// meta.application of a motopt results database.
 inline constexpr const char* kApplication = "motopt";
 /// How long a statement waits for another connection's lock before giving up, ms.
@@ -146,6 +150,17 @@ class Database {
   /// A case by id (decimal) or by a unique prefix of its hash (≥ 6 hex digits). Throws InputError
   /// when no case or several cases match.
   StoredCase find_case(const std::string& id_or_hash_prefix);
+
+  // For src/store/merge.cpp, which copies rows between databases in its own transactions.
+  /// The SQLite connection.
+  sqlite3* handle() const { return db_; }
+  /// Makes each field a column of `cases`, filled for every case from its resolved TOML, as
+  /// register_cases does for a study's swept fields (InputError naming `origin` for a field named
+  /// like a fixed column). Runs in the caller's transaction.
+  void add_swept_columns(const std::vector<std::string>& fields, const std::string& origin);
+  /// Sets the case's column of each field to the field's value in its resolved TOML (NULL when it
+  /// has none), what register_cases stores for a field the case's grid does not sweep.
+  void fill_swept_columns(int64_t case_id, const std::vector<std::string>& fields);
 
  private:
   Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
