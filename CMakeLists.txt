@@ -38,7 +38,7 @@ configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/motopt/version.h
 file(GLOB MOTOPT_LIB_SOURCES CONFIGURE_DEPENDS
      src/model/*.cpp src/dynamics/*.cpp src/trajectory/*.cpp src/problem/*.cpp
      src/problem/constraints/*.cpp src/problem/criteria/*.cpp
-     src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/store/*.cpp)
+     src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/study/executors/*.cpp src/store/*.cpp)
 add_library(motopt_lib STATIC ${MOTOPT_LIB_SOURCES})
 target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus

@@ -17,7 +17,8 @@
 #include "model/stop_signal.hpp"
 #include "store/database.hpp"
 #include "store/runner_lock.hpp"
-#include "study/runner.hpp"
+#include "study/case_request.hpp"
+#include "study/executor.hpp"
 #include "study/study.hpp"
 
 namespace motopt::cli {
@@ -212,7 +213,7 @@ int run_run(const RunCommandOptions& o) {
   ro.warm_start = o.warm_start;
   ro.progress = !o.quiet;
   DatabaseSink sink(db);
-  const study::RunSummary sum = study::run_cases(s, todo, finished, ro, sink);
+  const study::RunSummary sum = study::local_executor(ro)->run(s, todo, finished, sink);
 
   std::printf("%5s  %-10s  %-44s  %-28s  %10s  %6s  %8s\n", "#", "grid", "fields", "status", "energy J", "iter", "time s");
   int shown = 0;
