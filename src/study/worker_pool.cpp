@@ -73,12 +73,6 @@ WorkerPool::~WorkerPool() {
 
 int WorkerPool::running() const { return static_cast<int>(workers_.size()); }
 
-std::vector<pid_t> WorkerPool::pids() const {
-  std::vector<pid_t> out;
-  for (const auto& w : workers_) out.push_back(w.pid);
-  return out;
-}
-
 void WorkerPool::start(int tag, std::string request) {
   if (free_slots() <= 0) throw std::logic_error("WorkerPool::start without a free slot");
   int in[2], out[2], err[2];

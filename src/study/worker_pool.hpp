@@ -37,8 +37,6 @@ class WorkerPool {
   int slots() const { return slots_; }
   int running() const;
   int free_slots() const { return slots_ - running(); }
-  /// Pids of the running workers.
-  std::vector<pid_t> pids() const;
 
   /// Starts a worker on `request` (written to its stdin, which is then closed). Throws
   /// std::runtime_error when the process cannot be made; std::logic_error without a free slot.
