@@ -35,10 +35,23 @@ if(NOT MOTOPT_GIT_COMMIT)
 endif()
 configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/motopt/version.hpp @ONLY)
 
+# MPI (`motopt run --mpi`, src/study/executors/mpi.cpp): used when found; without it motopt
+# builds and runs the same, and --mpi says it was built without (executors/mpi_unavailable.cpp).
+option(MOTOPT_MPI "Build the MPI executor when MPI is found" ON)
+if(MOTOPT_MPI)
+  enable_language(C)  # FindMPI's C component needs the C compiler
+  find_package(MPI COMPONENTS C)
+endif()
+
 file(GLOB MOTOPT_LIB_SOURCES CONFIGURE_DEPENDS
      src/model/*.cpp src/dynamics/*.cpp src/trajectory/*.cpp src/problem/*.cpp
      src/problem/constraints/*.cpp src/problem/criteria/*.cpp
      src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/study/executors/*.cpp src/store/*.cpp)
+if(MPI_C_FOUND)
+  list(REMOVE_ITEM MOTOPT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/study/executors/mpi_unavailable.cpp)
+else()
+  list(REMOVE_ITEM MOTOPT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/study/executors/mpi.cpp)
+endif()
 add_library(motopt_lib STATIC ${MOTOPT_LIB_SOURCES})
 target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus
@@ -48,6 +61,13 @@ target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
 # itself; motopt chooses its threads (solver.threads, the runner's jobs), and Eigen's own threads
 # made two concurrent one-thread solves 10× slower (busy-waiting OpenMP teams on 2 cores).
 target_compile_definitions(motopt_lib PUBLIC MOTOPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EIGEN_DONT_PARALLELIZE)
+if(MPI_C_FOUND)
+  target_link_libraries(motopt_lib PRIVATE MPI::MPI_C)
+  target_compile_definitions(motopt_lib PUBLIC MOTOPT_HAVE_MPI=1)
+  message(STATUS "motopt: the MPI executor, MPI ${MPI_C_VERSION}")
+else()
+  message(STATUS "motopt: no MPI found: built without the MPI executor (run --mpi says so)")
+endif()
 
 file(GLOB MOTOPT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(motopt-core ${MOTOPT_CLI_SOURCES})

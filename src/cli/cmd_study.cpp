@@ -19,6 +19,7 @@
 #include "store/runner_lock.hpp"
 #include "study/case_request.hpp"
 #include "study/executor.hpp"
+#include "study/executors/mpi.hpp"
 #include "study/study.hpp"
 
 namespace motopt::cli {
@@ -150,12 +151,21 @@ struct RunCommandOptions {
   std::string study_file, db_path;
   int jobs = 0, threads = 0;  // threads 0: the cores left over by the jobs
   double timeout = 900.0;
-  bool retry_failed = false, warm_start = false, quiet = false, strict = false;
+  bool retry_failed = false, warm_start = false, quiet = false, strict = false, mpi = false;
 };
 
 int run_run(const RunCommandOptions& o) {
+  // Under --mpi every rank starts here; rank 0 goes on as a local run does, with an executor that
+  // hands cases out to every rank, and the others serve it (they never read the study or the
+  // database). The job's part of this process ends with `mpi` (after the database is closed).
+  std::unique_ptr<study::MpiJob> mpi;
+  if (o.mpi) {
+    mpi = study::join_mpi_job();
+    if (mpi->rank() != 0) return mpi->serve();
+  }
   const study::Study s = study::load_study(o.study_file);
-  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  // Under MPI, this rank's share of its node (the ranks on one node split its cores).
+  const int cores = mpi ? mpi->cores() : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (o.jobs < 0 || o.jobs > study::kMaxJobs)
     throw InputError("--jobs: must be in [1, " + std::to_string(study::kMaxJobs) + "] (default: all cores), got " +
                      std::to_string(o.jobs));
@@ -195,14 +205,15 @@ int run_run(const RunCommandOptions& o) {
       todo.push_back(c.index);
     }
   }
-  std::fprintf(stderr, "motopt: study %s: %zu case(s), %d already done, %d failed earlier%s, %zu to solve with %d job(s) → %s\n",
+  std::fprintf(stderr, "motopt: study %s: %zu case(s), %d already done, %d failed earlier%s, %zu to solve with %d job(s)%s → %s\n",
                s.name.c_str(), s.cases.size(), skipped_done, skipped_failed,
-               skipped_failed && !o.retry_failed ? " (--retry-failed reruns them)" : "", todo.size(), jobs, db_path.c_str());
+               skipped_failed && !o.retry_failed ? " (--retry-failed reruns them)" : "", todo.size(), jobs,
+               mpi ? (" on rank 0 of " + std::to_string(mpi->ranks()) + " MPI rank(s)").c_str() : "", db_path.c_str());
 
   // Fewer cases than jobs: the idle cores become OpenMP threads of the solves (a solve's result
-  // does not depend on its thread count).
+  // does not depend on its thread count). Not under MPI, where this rank gets some of the cases.
   const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(todo.size())));
-  if (o.threads == 0) threads = std::max(1, cores / workers);
+  if (o.threads == 0 && !mpi) threads = std::max(1, cores / workers);
   study::RunOptions ro;
   // /proc/self/exe, not its target: the workers run this very binary even if a rebuild replaced
   // the file during a long sweep.
@@ -213,7 +224,8 @@ int run_run(const RunCommandOptions& o) {
   ro.warm_start = o.warm_start;
   ro.progress = !o.quiet;
   DatabaseSink sink(db);
-  const study::RunSummary sum = study::local_executor(ro)->run(s, todo, finished, sink);
+  const std::unique_ptr<study::Executor> executor = mpi ? mpi->executor(ro, o.jobs, o.threads) : study::local_executor(ro);
+  const study::RunSummary sum = executor->run(s, todo, finished, sink);
 
   std::printf("%5s  %-10s  %-44s  %-28s  %10s  %6s  %8s\n", "#", "grid", "fields", "status", "energy J", "iter", "time s");
   int shown = 0;
@@ -275,6 +287,7 @@ void add_run_command(CLI::App& app) {
   sub->add_flag("--warm-start", o->warm_start, "start each case from its nearest finished neighbour in the grid");
   sub->add_flag("--quiet", o->quiet, "no progress line");
   sub->add_flag("--strict", o->strict, "exit 4 when a case of the study ended without Optimal Solution Found");
+  sub->add_flag("--mpi", o->mpi, "one study over the ranks of an MPI job (mpirun/srun, one rank per node): rank 0 writes the database, --jobs workers per rank");
   sub->callback([o] {
     if (const int code = run_run(*o); code != 0) throw ExitCode{code};
   });
