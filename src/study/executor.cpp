@@ -34,6 +34,7 @@ CaseQueue::CaseQueue(const Study& study, const std::vector<int>& todo, const std
     : study_(study), todo_(todo), finished_(finished_hashes.begin(), finished_hashes.end()), options_(options), sink_(sink) {}
 
 Handout CaseQueue::next() {
+  const double t0 = steady_seconds();
   const int idx = todo_.at(next_++);
   const StudyCase& c = study_.cases[idx];
   std::optional<solver::WarmStart> warm;
@@ -46,6 +47,8 @@ Handout CaseQueue::next() {
   Handout h{idx, worker_request(study_, c, options_.threads_per_job, warm)};
   warm_from_[idx] = warm_from;
   sink_.started(c);
+  ++costs_.handouts;
+  costs_.handout_seconds += steady_seconds() - t0;
   return h;
 }
 

@@ -93,10 +93,11 @@ class CaseQueue {
   /// Cases not yet done or failed (running ones included).
   int left() const { return total() - summary_.done - summary_.failed; }
 
-  /// What recording the outcomes cost this process: reading the workers' output, the sink.
+  /// What the queue's bookkeeping cost this process: handing cases out (request, warm start,
+  /// the sink's start), reading the workers' output, recording it in the sink.
   struct Costs {
-    int results = 0;  // outcomes recorded (results and failures)
-    double read_seconds = 0, sink_seconds = 0;
+    int handouts = 0, results = 0;  // cases handed out; outcomes recorded (results and failures)
+    double handout_seconds = 0, read_seconds = 0, sink_seconds = 0;
   };
   const Costs& costs() const { return costs_; }
 

@@ -489,10 +489,11 @@ RunSummary MpiExecutor::run(const Study& study, const std::vector<int>& todo,
   const CaseQueue::Costs& c = queue.costs();
   if (c.results > 0)
     std::fprintf(stderr,
-                 "motopt: MPI: rank 0 recorded %d outcome(s), %.3f ms reading and %.3f ms writing each; %d result "
-                 "message(s) from other ranks, %.3f ms receiving each (%.1f kB)\n",
-                 c.results, 1e3 * c.read_seconds / c.results, 1e3 * c.sink_seconds / c.results, result_messages,
-                 result_messages ? 1e3 * receive_seconds / result_messages : 0.0,
+                 "motopt: MPI: rank 0 per case: %.3f ms handing out (%d), %.3f ms reading and %.3f ms writing the "
+                 "outcome (%d); %.3f ms receiving each of %d result message(s) from other ranks (%.1f kB)\n",
+                 1e3 * c.handout_seconds / std::max(1, c.handouts), c.handouts, 1e3 * c.read_seconds / c.results,
+                 1e3 * c.sink_seconds / c.results, c.results,
+                 result_messages ? 1e3 * receive_seconds / result_messages : 0.0, result_messages,
                  result_messages ? result_bytes / result_messages / 1e3 : 0.0);
   summary.wall = steady_seconds() - t0;
   return summary;
