@@ -1,11 +1,14 @@
 #include "study/executor.hpp"
 
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 
 #include "model/clock.hpp"
+#include "model/stop_signal.hpp"
 #include "study/case_request.hpp"
 
 namespace motopt::study {
@@ -69,6 +72,13 @@ void CaseQueue::record(int case_index, const WorkerOutcome& w) {
   ++costs_.results;
   costs_.read_seconds += t1 - t0;
   costs_.sink_seconds += steady_seconds() - t1;
+}
+
+void CaseQueue::record_ended(int case_index, const WorkerOutcome& w) {
+  const bool asked_to_stop = !w.timed_out && WIFSIGNALED(w.wait_status) &&
+                             (WTERMSIG(w.wait_status) == SIGTERM || WTERMSIG(w.wait_status) == SIGINT);
+  if (asked_to_stop || stop_signal()) record_stopped(case_index, w);
+  else record(case_index, w);
 }
 
 void CaseQueue::record_stopped(int case_index, const WorkerOutcome& w) {

@@ -81,6 +81,10 @@ class CaseQueue {
   Handout next();
   /// A worker of the case ended: its result or its failure recorded.
   void record(int case_index, const WorkerOutcome& w);
+  /// A worker of the case ended on its own, as far as the executor knows: record(), except for
+  /// one killed by SIGTERM or SIGINT from outside, or seen once a stop was asked, which was
+  /// stopped (record_stopped): mpirun signals each rank's whole process group, workers included.
+  void record_ended(int case_index, const WorkerOutcome& w);
   /// A worker of the case was stopped (the run is stopping): its result recorded if it had sent
   /// it whole, else the case goes back to pending.
   void record_stopped(int case_index, const WorkerOutcome& w);

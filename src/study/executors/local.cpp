@@ -26,7 +26,7 @@ class LocalExecutor : public Executor {
       }
       progress.update(queue, pool.running(), false);
       for (const WorkerOutcome& w : pool.poll(200)) {
-        queue.record(w.tag, w);
+        queue.record_ended(w.tag, w);
         progress.update(queue, pool.running(), true);
       }
     }

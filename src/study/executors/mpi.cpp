@@ -4,7 +4,7 @@
 //
 //   start-up   rank r → 0  kHello {version, commit, host}       (checked before anything runs)
 //   run        0 → r       kStart {jobs, threads, timeout}      (the run's options as given)
-//              r → 0       kReady {slots, threads}              (r's pool: slots = credits)
+//              r → 0       kReady {slots, cores, share}         (r's pool: slots = credits)
 //              0 → r       kWork  {case index, request}         (one per credit)
 //              r → 0       kResult{case index, stopped, outcome}(the worker's result line and
 //                                                                 stderr's last line; one credit back)
@@ -20,6 +20,7 @@
 #define OMPI_SKIP_MPICXX 1
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -170,7 +171,13 @@ class MpiJobImpl : public MpiJob {
     int on_node = 1;
     MPI_Comm_size(node, &on_node);
     MPI_Comm_free(&node);
-    cores_ = std::max(1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) / std::max(1, on_node));
+    share_ = std::max(1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) / std::max(1, on_node));
+    // mpirun binds a rank to one core by default (up to 2 ranks), and its workers inherit that:
+    // the rank's cores are those it may run on.
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    const int bound = sched_getaffinity(0, sizeof allowed, &allowed) == 0 ? CPU_COUNT(&allowed) : share_;
+    cores_ = std::max(1, std::min(share_, bound));
     const std::string host = host_name();
     if (rank_ != 0) {
       send(0, kHello, Writer().s(kVersion).s(kGitCommit).s(host).take());
@@ -199,6 +206,8 @@ class MpiJobImpl : public MpiJob {
   int rank() const override { return rank_; }
   int ranks() const override { return size_; }
   int cores() const override { return cores_; }
+  /// The cores of its node this rank would have unbound (its share among the node's ranks).
+  int share() const { return share_; }
   int nodes() const { return nodes_; }
   const std::string& mismatch() const { return mismatch_; }
 
@@ -316,7 +325,7 @@ class MpiJobImpl : public MpiJob {
             threads = threads_option > 0 ? threads_option : std::max(1, cores_ / jobs);
             if (jobs * threads > cores_) threads = std::max(1, cores_ / jobs);
             pool.emplace("/proc/self/exe", jobs, timeout);
-            send(0, kReady, Writer().i(jobs).i(threads).take());
+            send(0, kReady, Writer().i(jobs).i(cores_).i(share_).take());
             break;
           }
           case kWork: {
@@ -341,7 +350,8 @@ class MpiJobImpl : public MpiJob {
       }
       if (stop_signal()) stop();
       if (pool && !stopped) {
-        for (const WorkerOutcome& w : pool->poll(kPollMs)) send(0, kResult, result_body(w, false));
+        // Seen once this rank was asked to stop: stopped (the signal reached its workers too).
+        for (const WorkerOutcome& w : pool->poll(kPollMs)) send(0, kResult, result_body(w, stop_signal() != 0));
       } else {
         usleep(kPollMs * 1000);
       }
@@ -350,7 +360,7 @@ class MpiJobImpl : public MpiJob {
   }
 
   MPI_Comm comm_ = MPI_COMM_NULL;
-  int rank_ = 0, size_ = 1, cores_ = 1, nodes_ = 1;
+  int rank_ = 0, size_ = 1, cores_ = 1, share_ = 1, nodes_ = 1;
   std::string mismatch_;
   std::list<Send> sends_;  // a list: a pending send's buffer never moves
   bool ended_ = false;
@@ -360,6 +370,7 @@ class MpiJobImpl : public MpiJob {
 struct Remote {
   bool ready = false, stopped = false;
   int slots = 0, credits = 0;  // its workers; those free as far as rank 0 knows
+  int cores = 0, share = 0;    // the cores it may run on; its share of its node's
   std::set<int> cases;         // case indices sent and not yet answered
 };
 
@@ -374,6 +385,9 @@ RunSummary MpiExecutor::run(const Study& study, const std::vector<int>& todo,
   std::vector<Remote> remotes(static_cast<size_t>(size));
   for (int r = 1; r < size; ++r)
     job_.send(r, kStart, Writer().i(jobs_option_).i(threads_option_).d(o_.case_timeout).take());
+  if (job_.cores() < job_.share())
+    std::fprintf(stderr, "motopt: note: MPI rank 0 may run on %d of its %d core(s), and so may its workers "
+                 "(mpirun --bind-to none, or srun --cpus-per-task, gives a rank its node)\n", job_.cores(), job_.share());
 
   bool stop_asked = false;  // by another rank (a signal there)
   int ready = 1, result_messages = 0;
@@ -390,10 +404,19 @@ RunSummary MpiExecutor::run(const Study& study, const std::vector<int>& todo,
       case kReady:
         rm.ready = true;
         rm.slots = rm.credits = static_cast<int>(rd.i());
+        rm.cores = static_cast<int>(rd.i());
+        rm.share = static_cast<int>(rd.i());
         if (++ready == size) {
-          int slots = pool.slots();
-          for (const Remote& x : remotes) slots += x.slots;
+          int slots = pool.slots(), narrow = -1;
+          for (int r = 1; r < size; ++r) {
+            slots += remotes[r].slots;
+            if (narrow < 0 && remotes[r].cores < remotes[r].share) narrow = r;
+          }
           std::fprintf(stderr, "motopt: MPI: %d ranks on %d node(s), %d worker processes in all\n", size, job_.nodes(), slots);
+          if (narrow >= 0)
+            std::fprintf(stderr, "motopt: note: MPI rank %d may run on %d of its %d core(s), and so may its workers "
+                         "(mpirun --bind-to none, or srun --cpus-per-task, gives a rank its node)\n",
+                         narrow, remotes[narrow].cores, remotes[narrow].share);
         }
         break;
       case kResult: {
@@ -407,7 +430,7 @@ RunSummary MpiExecutor::run(const Study& study, const std::vector<int>& todo,
           queue.record_stopped(w.tag, w);
         } else {
           ++rm.credits;
-          queue.record(w.tag, w);
+          queue.record_ended(w.tag, w);
         }
         progress.update(queue, running(), true);
         break;
@@ -451,7 +474,7 @@ RunSummary MpiExecutor::run(const Study& study, const std::vector<int>& todo,
     }
     progress.update(queue, running(), false);
     for (const WorkerOutcome& w : pool.poll(size > 1 ? kPollMs : 200)) {
-      queue.record(w.tag, w);
+      queue.record_ended(w.tag, w);
       progress.update(queue, running(), true);
     }
     while (auto m = job_.receive()) handle(*m);
