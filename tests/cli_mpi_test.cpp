@@ -198,12 +198,19 @@ class MpiRun {
     }
     return status_;
   }
+  /// The pid of rank `r` (a child of mpirun: a rank's child that has not yet exec'd its worker
+  /// looks like the rank otherwise).
+  std::optional<pid_t> rank_pid(int r) {
+    for (const Tagged& t : tagged(tag_))
+      if (t.ppid == pid_ && t.rank == r) return t.pid;
+    return std::nullopt;
+  }
   /// Notes the ranks running a worker now; returns the live processes.
   std::vector<Tagged> look() {
     const std::vector<Tagged> now = tagged(tag_);
     std::map<pid_t, int> rank_of;
     for (const Tagged& t : now)
-      if (!t.worker) rank_of[t.pid] = t.rank;
+      if (t.ppid == pid_) rank_of[t.pid] = t.rank;
     for (const Tagged& t : now)
       if (t.worker && rank_of.count(t.ppid)) ranks_with_workers_.insert(rank_of[t.ppid]);
     return now;
@@ -357,9 +364,7 @@ TEST(CliMpiTest, ARankKilledWithSigkillEndsTheJobAndTheSameCommandResumesToTheLo
   {
     MpiRun run(3, run_args(db), unique_tag("killed"));
     ASSERT_TRUE(wait_first_done(run, db)) << run.err();
-    std::optional<pid_t> rank1;
-    for (const Tagged& t : run.look())
-      if (t.rank == 1 && !t.worker) rank1 = t.pid;
+    const std::optional<pid_t> rank1 = run.rank_pid(1);
     ASSERT_TRUE(rank1) << "rank 1 not found";
     ASSERT_EQ(::kill(*rank1, SIGKILL), 0);
     const auto st = run.wait(kTimeout);
@@ -420,10 +425,8 @@ TEST(CliMpiTest, SigtermToRankZeroStopsEveryRankWithStatus130) {
   const fs::path db = fresh_dir("sigterm_rank0") / "mpi.sqlite";
   MpiRun run(3, run_args(db), unique_tag("sigterm_rank0"));
   ASSERT_TRUE(wait_first_done(run, db)) << run.err();
-  std::optional<pid_t> rank0;
-  for (const Tagged& t : run.look())
-    if (t.rank == 0 && !t.worker) rank0 = t.pid;
-  ASSERT_TRUE(rank0);
+  const std::optional<pid_t> rank0 = run.rank_pid(0);
+  ASSERT_TRUE(rank0) << "rank 0 not found";
   ASSERT_EQ(::kill(*rank0, SIGTERM), 0);
   const auto st = run.wait(kTimeout);
   ASSERT_TRUE(st) << "mpirun still running " << kTimeout << " s after SIGTERM to rank 0";
