@@ -21,7 +21,7 @@
 #include "solver/sensitivity.hpp"
 #include "solver/solve.hpp"
 #include "store/database.hpp"
-#include "study/runner.hpp"
+#include "study/executor.hpp"
 #include "study/study.hpp"
 
 namespace motopt::solver {
@@ -247,7 +247,7 @@ TEST(Sensitivity, TheWorkerSendsThemAndTheDatabaseKeepsThem) {
   o.worker_executable = MOTOPT_BINARY;
   o.progress = false;
   Collect sink;
-  study::run_cases(s, {0}, {}, o, sink);
+  study::local_executor(o)->run(s, {0}, {}, sink);
   ASSERT_EQ(sink.results.size(), 1u);
   const SolveResult& from_worker = sink.results[0].second;
   ASSERT_EQ(from_worker.sensitivities.size(), 3u);
