@@ -15,6 +15,7 @@
 // Cases go out one at a time to whichever rank has a free worker, so the ranks stay busy however
 // unequal the solve times. Rank 0 records a remote case's outcome through the same CaseQueue as
 // its own workers', from the same bytes its worker printed: the database is the local run's.
+
 // The C API only: OpenMPI's and MPICH's mpi.h otherwise pull in their deprecated C++ bindings,
 // whose library is not linked.
 #define OMPI_SKIP_MPICXX 1
