@@ -17,42 +17,11 @@
 #include "model/stop_signal.hpp"
 #include "store/database.hpp"
 #include "store/runner_lock.hpp"
+#include "store/sqlite_util.hpp"
 
 namespace motopt::store {
+using namespace sqlite_util;
 namespace {
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-std::string quote_identifier(const std::string& name) {
-  std::string q = "\"";
-  for (char c : name) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-/// A failed SQLite call: lock, file and disk errors are the user's (InputError naming the file),
-/// the rest bugs or the system's (as in database.cpp).
-[[noreturn]] void fail(sqlite3* db, int rc, const std::string& path, const std::string& what) {
-  const std::string msg = sqlite3_errmsg(db);
-  switch (rc & 0xff) {
-    case SQLITE_BUSY:
-    case SQLITE_LOCKED:
-      throw InputError(path + ": database is locked by another process");
-    case SQLITE_NOTADB:
-    case SQLITE_CORRUPT:
-      throw InputError(path + ": not a motopt results database (" + msg + ")");
-    case SQLITE_CANTOPEN:
-    case SQLITE_PERM:
-    case SQLITE_READONLY:
-    case SQLITE_IOERR:
-    case SQLITE_FULL:
-      throw InputError(path + ": " + what + ": " + msg);
-    default:
-      throw std::runtime_error(path + ": " + what + ": " + msg);
-  }
-}
 
 /// One database of the merge: its connection, and its path for the messages.
 struct Db {
@@ -60,80 +29,10 @@ struct Db {
   std::string path;
 };
 
-/// A prepared statement; values are copied between databases as sqlite3_values (their storage
-/// class and bits kept).
-class Stmt {
+/// A statement on one of the merge's databases.
+class Stmt : public Statement {
  public:
-  Stmt(const Db& db, const std::string& sql) : db_(db), sql_(sql) {
-    const int rc = sqlite3_prepare_v2(db.h, sql.c_str(), static_cast<int>(sql.size()), &s_, nullptr);
-    if (rc != SQLITE_OK) fail(db.h, rc, db.path, "prepare '" + sql.substr(0, 60) + "'");
-  }
-  ~Stmt() { sqlite3_finalize(s_); }
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-
-  Stmt& bind(int i, int64_t v) { return ok(sqlite3_bind_int64(s_, i, v)); }
-  Stmt& bind(int i, const std::string& v) {
-    return ok(sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-  }
-  Stmt& bind(int i, sqlite3_value* v) { return ok(sqlite3_bind_value(s_, i, v)); }
-
-  bool step() {
-    const int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    fail(db_.h, rc, db_.path, "step '" + sql_.substr(0, 60) + "'");
-  }
-  void run() {
-    while (step()) {
-    }
-  }
-  void reset() {
-    sqlite3_reset(s_);
-    sqlite3_clear_bindings(s_);
-  }
-
-  bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
-  int64_t integer(int c) const { return sqlite3_column_int64(s_, c); }
-  double real(int c) const { return is_null(c) ? NAN : sqlite3_column_double(s_, c); }
-  std::string text(int c) const {
-    const auto* p = sqlite3_column_text(s_, c);
-    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<size_t>(sqlite3_column_bytes(s_, c)))
-             : std::string();
-  }
-  sqlite3_value* value(int c) const { return sqlite3_column_value(s_, c); }
-
- private:
-  Stmt& ok(int rc) {
-    if (rc != SQLITE_OK) fail(db_.h, rc, db_.path, "bind");
-    return *this;
-  }
-  const Db& db_;
-  std::string sql_;
-  sqlite3_stmt* s_ = nullptr;
-};
-
-/// BEGIN … COMMIT, rolled back when left by an exception.
-class Tx {
- public:
-  Tx(const Db& db, const char* begin) : db_(db) { exec(begin); }
-  ~Tx() {
-    if (!done_) sqlite3_exec(db_.h, "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  Tx(const Tx&) = delete;
-  Tx& operator=(const Tx&) = delete;
-  void commit() {
-    exec("COMMIT");
-    done_ = true;
-  }
-
- private:
-  void exec(const char* sql) {
-    const int rc = sqlite3_exec(db_.h, sql, nullptr, nullptr, nullptr);
-    if (rc != SQLITE_OK) fail(db_.h, rc, db_.path, sql);
-  }
-  const Db& db_;
-  bool done_ = false;
+  Stmt(const Db& db, const std::string& sql) : Statement(db.h, sql, db.path) {}
 };
 
 std::set<std::string> table_names(const Db& db) {
@@ -255,8 +154,8 @@ MergeCounts merge_one(Database& out_db, Database& in_db, const std::string& stud
   const Db o{out_db.handle(), out_db.path()}, i{in_db.handle(), in_db.path()};
   MergeCounts n;
   n.input = i.path;
-  Tx in_tx(i, "BEGIN");  // one snapshot of the input, even while a runner writes it
-  Tx out_tx(o, "BEGIN IMMEDIATE");
+  Transaction in_tx(i.h, i.path, false);  // one snapshot of the input, even while a runner writes it
+  Transaction out_tx(o.h, o.path);
   const StudyInfo in_info = study_info(i, false);
   if (in_info.name != study)
     throw InputError(i.path + ": holds study '" + in_info.name + "', not '" + study + "'");
