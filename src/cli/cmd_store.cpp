@@ -86,16 +86,6 @@ void print_table(std::ostream& os, const QueryTable& t) {
   os << "(" << t.rows.size() << (t.rows.size() == 1 ? " row)\n" : " rows)\n");
 }
 
-/// RFC 4180: a field with a comma, a quote or a line break is quoted, quotes doubled. NULL is an
-/// empty field, an empty string "".
-std::string csv_field(const std::optional<std::string>& v) {
-  if (!v) return "";
-  if (!v->empty() && v->find_first_of(",\"\r\n") == std::string::npos) return *v;
-  std::string q = "\"";
-  for (char c : *v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
 void print_csv(std::ostream& os, const QueryTable& t) {
   for (size_t c = 0; c < t.columns.size(); ++c) os << (c ? "," : "") << csv_field(t.columns[c]);
   os << "\n";

@@ -53,7 +53,7 @@ nlohmann::json json_value(const toml::node* n) {
 }
 
 /// A value as one CSV cell: numbers in the shortest text that reads back to the same double (so a
-/// plan's CSV is a points file giving the same cases), text quoted when it must be.
+/// plan's CSV is a points file giving the same cases), null as an empty cell.
 std::string csv_cell(const nlohmann::json& v) {
   if (v.is_null()) return "";
   if (v.is_number_float()) {
@@ -61,11 +61,7 @@ std::string csv_cell(const nlohmann::json& v) {
     const auto r = std::to_chars(buf, buf + sizeof buf, v.get<double>());
     return std::string(buf, r.ptr);
   }
-  const std::string s = v.is_string() ? v.get<std::string>() : v.dump();
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-  return q + "\"";
+  return csv_field(v.is_string() ? v.get<std::string>() : v.dump());
 }
 
 /// A study, or one shard of its cases with --shard (parsed first: a bad value is refused before

@@ -140,4 +140,12 @@ void print_sensitivities(std::ostream& os, const std::vector<solver::Sensitivity
   }
 }
 
+std::string csv_field(const std::optional<std::string>& v) {
+  if (!v) return "";
+  if (!v->empty() && v->find_first_of(",\"\r\n") == std::string::npos) return *v;
+  std::string q = "\"";
+  for (char c : *v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
 }  // namespace motopt::cli

@@ -2,6 +2,7 @@
 // Files and tables the CLI writes for a solved case, and the checks on where they go.
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -45,6 +46,10 @@ void write_result_json(const std::string& path, const problem::Case& c, const Mo
 void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void print_result_summary(std::ostream& os, const problem::Case& c, const solver::SolveResult& r);
+
+/// One CSV field by RFC 4180: a field with a comma, a quote or a line break is quoted, quotes
+/// doubled. NULL (nullopt) is an empty field, an empty string "".
+std::string csv_field(const std::optional<std::string>& v);
 /// One line per sensitivity: field, dJ*/dθ (criterion units per unit of the field), method, regular
 /// or not, and its note.
 void print_sensitivities(std::ostream& os, const std::vector<solver::Sensitivity>& s);
