@@ -1,4 +1,4 @@
-// `motopt plan` and `motopt run` (src/cli/cmd_study.cpp, src/study/runner.cpp) run as processes on
+// `motopt plan` and `motopt run` (src/cli/cmd_study.cpp, src/study/executors/local.cpp, src/study/worker_pool.cpp) run as processes on
 // studies/ci-small.toml (4 coarse kicks): every case solved once into SQLite, nothing solved twice,
 // a runner killed with SIGKILL or stopped with SIGTERM / Ctrl-C resumes to the same results bit
 // for bit, 2 workers give the results of 1, failed cases wait for --retry-failed, and bad input
@@ -791,12 +791,10 @@ std::map<pid_t, std::map<int, std::string>> descriptors_of_two_workers(const fs:
   return fds;
 }
 
-// BUG (src/study/runner.cpp:55, spawn): the pipes are made without O_CLOEXEC, and a worker closes only
-// its own six ends, so the second worker started inherits the runner's write end of the first worker's
-// stdin. worker_main reads stdin to EOF, so the first worker waits (in pipe_read, 0 CPU) until the
-// second has finished: the first `jobs` cases are solved one after the other (ci-small --jobs 2 takes
-// ~4.0 s for 5.2 s of solves instead of ~2.6 s). Enable when the pipes are created with pipe2(…,
-// O_CLOEXEC) (dup2 onto 0/1/2 clears the flag).
+// A worker must hold no other worker's pipe ends (src/study/worker_pool.cpp makes them with
+// pipe2(…, O_CLOEXEC)): a second worker holding the runner's write end of the first one's stdin
+// would keep worker_main reading to EOF, and the first `jobs` cases would be solved one after the
+// other.
 TEST(CliRunWorkerTest, NoWorkerHoldsAnotherWorkersPipes) {
   const auto fds = descriptors_of_two_workers(fresh_dir("fd_pipes") / "p.sqlite");
   ASSERT_EQ(fds.size(), 2u);
