@@ -13,6 +13,7 @@
 #include "model/clock.hpp"
 #include "model/errors.hpp"
 #include "problem/criteria/energy.hpp"
+#include "problem/criteria/integral.hpp"
 
 namespace motopt::problem {
 namespace {
@@ -730,6 +731,10 @@ Violations MotionProblem::violations(const double* x, double rate) {
 }
 
 std::vector<TrajectorySample> MotionProblem::sample(const double* x, double rate) const {
+  const auto* energy = dynamic_cast<const IntegralCriterion*>(energy_.get());
+  const auto power_of = [energy](const InstantState& st) {
+    return energy ? energy->integrand(st) : std::numeric_limits<double>::quiet_NaN();
+  };
   const double tf_now = tf(x);
   const Eigen::MatrixXd P = params(x);
   if (!(rate > 0.0 && rate <= kMaxSampleRateHz))
@@ -746,7 +751,7 @@ std::vector<TrajectorySample> MotionProblem::sample(const double* x, double rate
     compute(st, false);
     const Vector6& W = st.data.base_wrench;
     const double fz = W[5];
-    TrajectorySample s{static_cast<double>(i) / rate, st.q, st.qd, st.qdd, st.data.tau, W, 0.0, 0.0};
+    TrajectorySample s{static_cast<double>(i) / rate, st.q, st.qd, st.qdd, st.data.tau, W, 0.0, 0.0, power_of(st)};
     s.cop_x = fz != 0.0 ? -(W[1] + c_.z_surf * W[3]) / fz : std::numeric_limits<double>::quiet_NaN();
     s.cop_y = fz != 0.0 ? (W[0] - c_.z_surf * W[4]) / fz : std::numeric_limits<double>::quiet_NaN();
     out.push_back(std::move(s));

@@ -43,6 +43,7 @@ struct TrajectorySample {
   Eigen::VectorXd q, qd, qdd, u;
   Vector6 base_wrench;   // (moment at the support frame origin, force)
   double cop_x, cop_y;   // in the support frame, on the sole plane
+  double power;          // W, φ of eq. (20) (Joule losses + u·q̇); NaN without actuator data
 };
 
 class MotionProblem {

@@ -16,11 +16,13 @@ class Energy final : public IntegralCriterion {
     }
   }
 
- protected:
+ public:
   double integrand(const InstantState& st) const override {
     const auto& u = st.data.tau;
     return (joule_coefficient_.array() * u.array().square()).sum() + u.dot(st.qd);
   }
+
+ protected:
   void add_integrand_du(const InstantState& st, double k, Eigen::VectorXd& out) const override {
     out += k * (2.0 * joule_coefficient_.cwiseProduct(st.data.tau) + st.qd);
   }

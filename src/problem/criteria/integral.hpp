@@ -17,10 +17,10 @@ class IntegralCriterion : public Criterion {
   double share_tf_partial(const InstantInfo& i, const InstantState& st, double tf, double scale) const override;
   void add_dynamics_weights(const InstantInfo& i, const InstantState& st, double tf, double scale,
                             DynamicsWeights& w) const override;
+  /// φ(u, q̇) at one state (for the energy: the power drawn, W).
+  virtual double integrand(const InstantState& st) const = 0;
 
  protected:
-  /// φ(u, q̇).
-  virtual double integrand(const InstantState& st) const = 0;
   /// out (nq) += k · ∂φ/∂u.
   virtual void add_integrand_du(const InstantState& st, double k, Eigen::VectorXd& out) const = 0;
   /// out (nq) += k · the diagonal of ∂²φ/∂u².
