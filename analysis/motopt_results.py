@@ -436,3 +436,88 @@ def field_label(path):
     """'path (unit)', 'path (dimensionless)' or 'path (unit unknown)'."""
     u = field_unit(path)
     return f"{path} ({u})" if u else f"{path} ({'dimensionless' if u == '' else 'unit unknown'})"
+
+
+# --- One stored case, and its motion as motopt export samples it -----------------------------------
+
+DEFAULT_MOTOPT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "build", "motopt")
+
+
+def find_case(conn, key, db_name="database"):
+    """The cases row (with its results columns) that `motopt export DB KEY` resolves: a case id,
+    else a prefix of its hash; exits with one line naming KEY when there is none."""
+    sql = ("SELECT c.*, " + ", ".join(f"r.{k} AS {k}" for k in RESULT_COLUMNS) + " FROM cases c "
+           "LEFT JOIN results r ON r.case_id = c.id WHERE ")
+    row = None
+    if key.isdigit():
+        row = conn.execute(sql + "c.id = ?", (int(key),)).fetchone()
+    if row is None and re.fullmatch(r"[0-9a-fA-F]+", key):
+        rows = conn.execute(sql + "substr(c.hash, 1, length(?1)) = ?1 LIMIT 2", (key.lower(),)).fetchall()
+        if len(rows) > 1:
+            fail(f"{db_name}: case '{key}': several cases have a hash starting so (give more digits)")
+        row = rows[0] if rows else None
+    if row is None:
+        fail(f"{db_name}: no case with id or hash prefix '{key}'")
+    return row
+
+
+def label_names(fields):
+    """Short names for case labels: the last two components of each dotted path
+    (`lower_deg.RLEG_JOINT3`, `friction.cr`), the whole path where that is ambiguous."""
+    last = [".".join(f.split(".")[-2:]) for f in fields]
+    return {f: (l if last.count(l) == 1 else f) for f, l in zip(fields, last)}
+
+
+def case_label(row, names=None):
+    """'case ID (hash prefix): field = value, …' with the swept fields by their short names."""
+    fields = json.loads(row["fields"] or "{}", object_pairs_hook=OrderedDict)
+    names = names or label_names(list(fields))
+
+    def unit(path):
+        u = field_unit(path)
+        return f" {u}" if u else ""
+    desc = ", ".join(f"{names.get(k, k)} = {value_text(v)}{unit(k)}" for k, v in fields.items())
+    return f"case {row['id']} ({row['hash'][:8]})" + (f": {desc}" if desc else "")
+
+
+def export_csv(motopt, db, key, rate, tmp):
+    """Runs `motopt export DB KEY --csv FILE --rate HZ` and reads FILE with pandas (one column per
+    header entry, e.g. `q_RLEG_JOINT3 [rad]`; the CoP is NaN where f_z = 0). A failing export ends
+    the script with motopt's own message and exit status."""
+    import subprocess
+    import pandas as pd
+    if not os.access(motopt, os.X_OK):
+        fail(f"{motopt}: no motopt binary there (build it, or give --motopt)")
+    path = os.path.join(tmp, f"case_{safe_name(key)}.csv")
+    run = subprocess.run([motopt, "export", db, key, "--csv", path, "--rate", repr(float(rate))],
+                         capture_output=True, text=True)
+    if run.returncode != 0:
+        sys.stderr.write(run.stderr)
+        sys.exit(run.returncode)
+    return pd.read_csv(path)
+
+
+# --- What kind of design a grid is ------------------------------------------------------------------
+
+def grid_kind(conn, grid):
+    """'grid' (a Cartesian product of axes, drawn with lines) or 'sample' (a `kind = "sample"` grid
+    or a `points` file: points drawn as points), from the [[grid]] table of the study's newest run
+    text; a grid whose text cannot be read counts as 'grid' when its cases form the product of its
+    axes' values, else as 'sample'."""
+    import tomllib
+    row = conn.execute("SELECT text FROM studies WHERE name = ? ORDER BY id DESC LIMIT 1", (grid.study,)).fetchone()
+    try:
+        data = tomllib.loads(row["text"] if row else "")
+        for g in data.get("grid", []) if isinstance(data.get("grid"), list) else []:
+            if isinstance(g, dict) and g.get("name") == grid.name:
+                if g.get("kind", "grid") == "sample" or "points" in g or g.get("kind") == "points":
+                    return "sample"
+                return "grid"
+    except (tomllib.TOMLDecodeError, TypeError):
+        pass
+    groups = grid.groups()
+    combos = {tuple(_key(c["fields"].get(g[0])) for g in groups) for c in grid.cases}
+    product = 1
+    for g in groups:
+        product *= len({_key(c["fields"].get(g[0])) for c in grid.cases})
+    return "grid" if len(combos) == product else "sample"
