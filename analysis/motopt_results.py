@@ -54,7 +54,7 @@ class Grid:
     """The cases of one grid of one study (re-runs of the study merged, each case once).
 
     axes: the grid's swept fields in study order; cases: dicts with 'fields' (path → value),
-    'id', 'hash', 'status' and the RESULT_COLUMNS (None when the case has no result)."""
+    'id', 'hash', 'status', 'reason' (cases.reason) and the RESULT_COLUMNS (None when the case has no result)."""
 
     def __init__(self, study, name):
         self.study = study
@@ -110,7 +110,7 @@ def _zipped(cases, a, b):
 def load_grids(conn, study=None):
     """Every (study name, grid) with its cases, in the order the studies were first run."""
     sql = ("SELECT s.name AS study, sc.grid AS grid, sc.fields AS fields, c.id AS id, c.hash AS hash, "
-           "c.status AS status, " + ", ".join(f"r.{k} AS {k}" for k in RESULT_COLUMNS) + " "
+           "c.status AS status, c.reason AS reason, " + ", ".join(f"r.{k} AS {k}" for k in RESULT_COLUMNS) + " "
            "FROM study_cases sc JOIN studies s ON s.id = sc.study_id JOIN cases c ON c.id = sc.case_id "
            "LEFT JOIN results r ON r.case_id = c.id ")
     params = ()
@@ -132,7 +132,8 @@ def load_grids(conn, study=None):
         for f in fields:
             if f not in g.axes:
                 g.axes.append(f)
-        case = {"fields": fields, "id": row["id"], "hash": row["hash"], "status": row["status"]}
+        case = {"fields": fields, "id": row["id"], "hash": row["hash"], "status": row["status"],
+                "reason": row["reason"]}
         for k in RESULT_COLUMNS:
             case[k] = row[k]
         g.cases.append(case)
@@ -234,10 +235,11 @@ def curves(grid, group, metric, others):
     return ordered
 
 
-def plot_metric(ax, grid, group, metric, others, ylabel, all_x, legend=True):
+def plot_metric(ax, grid, group, metric, others, ylabel, all_x, legend=True, lines=True):
     """Draws `metric` against `group` on ax: one line per combination of the other groups;
     filled markers are optimal solutions, hollow ones not (the legend says so, and names the
-    curves when there are 2 to MAX_LEGEND_CURVES). Returns the number of curves."""
+    curves when there are 2 to MAX_LEGEND_CURVES). With lines=False (a sampled grid: pass
+    others=[]) the points alone, not joined. Returns the number of curves."""
     import matplotlib.pyplot as plt  # noqa: F401  (backend chosen by the caller)
     cs = curves(grid, group, metric, others)
     categorical = not numeric(all_x)
@@ -245,7 +247,7 @@ def plot_metric(ax, grid, group, metric, others, ylabel, all_x, legend=True):
     for label, pts in cs.items():
         xs = [positions[_key(p[0])] if categorical else p[0] for p in pts]
         ys = [p[1] for p in pts]
-        line, = ax.plot(xs, ys, "-", lw=1.2, label=label)
+        line, = ax.plot(xs, ys, ls="-" if lines else "none", lw=1.2, label=label)
         col = line.get_color()
         for x, y, opt in zip(xs, ys, [p[2] for p in pts]):
             ax.plot([x], [y], "o", ms=5, color=col, mfc=col if opt else "white")
@@ -256,7 +258,7 @@ def plot_metric(ax, grid, group, metric, others, ylabel, all_x, legend=True):
     else:
         if use_log_scale(all_x):
             ax.set_xscale("log")
-        if len(order) <= MAX_TICKS:  # the swept values themselves as ticks
+        if len(order) <= MAX_TICKS and lines:  # the swept values themselves as ticks
             ax.set_xticks(order)
             ax.set_xticklabels([value_text(v) for v in order])
             ax.minorticks_off()
