@@ -28,7 +28,7 @@ PANELS = (("objective", "objective ({unit})", None),
           ("inf_pr", "inf_pr: constraint violation\n(unscaled, max norm)", True),
           ("inf_du", "inf_du: dual infeasibility\n(scaled, max norm, —)", True),
           ("mu", "mu: barrier parameter (—)", True),
-          ("alpha_pr", "alpha_pr: primal step (—;\n0 at iteration 0, not drawn)", True))
+          ("alpha_pr", "alpha_pr: primal step (—)", True))
 STATUS_ORDER = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found",
                 "Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded")
 
@@ -53,6 +53,12 @@ def positive(values):
     return v.size > 0 and np.all(v[np.isfinite(v)] > 0)
 
 
+def drawn(values, log):
+    """The values drawn on a panel: on a log axis a value ≤ 0 (alpha_pr = 0 at iteration 0, an
+    inf_pr of exactly 0) is left out (NaN), not drawn at the bottom edge."""
+    return values.where(values > 0) if log else values
+
+
 def draw_cases(conn, db, keys):
     """Five panels against the iteration, one colour per case; returns (figure, {case id: frame})."""
     rows = [mr.find_case(conn, k, db) for k in keys]
@@ -66,24 +72,28 @@ def draw_cases(conn, db, keys):
     colours = plt.get_cmap("tab10").colors
     fig, axes = plt.subplots(len(PANELS), 1, figsize=(8, 11), sharex=True)
     restoration_seen = False
+    logs = [log or (log is None and positive(np.concatenate([f[column].to_numpy(dtype=float)
+                                                              for f in frames.values()])))
+            for column, _, log in PANELS]
     for n, r in enumerate(rows):
         df = frames[r["id"]]
         col = colours[n % len(colours)]
-        rest = df[df.restoration == 1]
-        restoration_seen |= len(rest) > 0
-        for ax, (column, _, _) in zip(axes, PANELS):
-            ax.plot(df["iter"], df[column], "-", color=col, lw=1.1,
+        restoration_seen |= bool((df.restoration == 1).any())
+        for ax, (column, _, _), log in zip(axes, PANELS, logs):
+            y = drawn(df[column], log)
+            ax.plot(df["iter"], y, "-", color=col, lw=1.1,
                     label=f"{mr.case_label(r, names)}: {r['ipopt_status']}, {r['iterations']} iterations")
-            if len(rest):
-                ax.plot(rest["iter"], rest[column], "s", ms=3.5, mfc="none", color=col)
-    for ax, (column, label, log) in zip(axes, PANELS):
-        values = np.concatenate([f[column].to_numpy(dtype=float) for f in frames.values()])
-        if log or (log is None and positive(values)):
+            rest = df.restoration == 1
+            if rest.any():
+                ax.plot(df["iter"][rest], y[rest], "s", ms=3.5, mfc="none", color=col)
+    for ax, (column, label, _), log in zip(axes, PANELS, logs):
+        if log:
             ax.set_yscale("log")
         ax.set_ylabel(label.format(unit=" or ".join(units)), fontsize=8)
         ax.grid(True, alpha=0.3, which="both" if ax.get_yscale() == "log" else "major")
         ax.tick_params(labelsize=7)
-    axes[-1].set_xlabel("Ipopt iteration")
+    axes[-1].set_xlabel("Ipopt iteration (values ≤ 0, e.g. alpha_pr = 0 at iteration 0, are not drawn on the log axes)",
+                        fontsize=8)
     handles, labels = axes[0].get_legend_handles_labels()
     if restoration_seen:
         handles.append(plt.Line2D([], [], ls="", marker="s", ms=3.5, mfc="none", color="0.3"))
@@ -130,7 +140,7 @@ def draw_study(conn, db, study=None):
         for s in order:
             for case_id in solved[solved.outcome == s].id:
                 it = iteration_frame(conn, int(case_id))
-                ax2.plot(it["iter"], it["inf_pr"], "-", lw=0.7, alpha=0.7, color=colours[s])
+                ax2.plot(it["iter"], drawn(it["inf_pr"], True), "-", lw=0.7, alpha=0.7, color=colours[s])
         ax2.set_yscale("log")
     ax1.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax1.set_xlabel("Ipopt iterations of a case")

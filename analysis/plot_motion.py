@@ -166,7 +166,8 @@ def draw(cases, joints):
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
     handles = [plt.Line2D([], [], color=colours[n % len(colours)], lw=2) for n in range(len(cases))]
-    labels = [f"{c['label']} — {c['row']['ipopt_status']}" for c in cases]
+    labels = [f"{c['label']} — {c['row']['ipopt_status']}"
+              + (f", energy {c['row']['energy']:.4g} J" if mr.finite(c["row"]["energy"]) else "") for c in cases]
     fig.legend(handles, labels, loc="upper center", ncol=1 if len(cases) > 2 else len(cases), fontsize=8,
                frameon=False)
     top_margin = 0.012 * (len(cases) if len(cases) > 2 else 1) + 0.04

@@ -222,6 +222,10 @@ def figures(conn, grid):
                 ax.set_xticks(range(len(xs)))
                 ax.set_xticklabels([mr.value_text(v) for v in xs], rotation=45 if len(xs) > 6 else 0,
                                    fontsize=8)
+                for b in np.arange(0.5, len(xs) - 1):  # white lines between the cells
+                    ax.axvline(b, color="white", lw=1.0)
+                for b in np.arange(0.5, len(ys) - 1):
+                    ax.axhline(b, color="white", lw=1.0)
             ax.set_xlabel(mr.field_label(xg[0]) if len(xg) == 1 else mr.group_label(xg), fontsize=8)
             if yg:
                 if not sampled:
@@ -240,7 +244,8 @@ def figures(conn, grid):
                    for s, t in zip(cats, labels)]
         fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=7, frameon=False)
         what = ("sampled points, coloured by Ipopt status" if sampled else
-                "Ipopt status" + (" (cells: iterations; letters: runner failures)" if labelled else ""))
+                "Ipopt status" + ((" (cells: iterations" + ("; letters: runner failures)" if failure_letters(cats)
+                                                             else ")")) if labelled else ""))
         fig.suptitle(f"{grid.title()}: {what}", fontsize=10)
         fig.tight_layout(rect=(0, (0.2 * legend_rows + 0.1) / fig.get_figheight(), 1, 1))
         out.append((fig, mr.figure_name("status", grid, xg[0], *([yg[0]] if yg else [])), cats, cat_of))

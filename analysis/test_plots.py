@@ -216,7 +216,10 @@ class Plots(unittest.TestCase):
             for k, (column, _, _) in enumerate(plot_convergence.PANELS):  # what is drawn, panel by panel
                 line = fig.axes[k].lines[n]
                 np.testing.assert_array_equal(line.get_xdata(), [r[0] for r in rows])
-                np.testing.assert_array_equal(line.get_ydata(), frames[i][column].to_numpy())
+                v = frames[i][column].to_numpy(dtype=float)
+                log = fig.axes[k].get_yscale() == "log"
+                np.testing.assert_array_equal(line.get_ydata(), np.where(v > 0, v, np.nan) if log else v)
+                np.testing.assert_array_equal(v, [r[1 + k] for r in rows])
         raw.close()
         self.assertEqual(fig.axes[1].get_yscale(), "log")
         self.assertEqual(fig.axes[0].get_ylabel(), "objective (J)")
