@@ -32,11 +32,13 @@ def main():
             # The discretization field names the x axis even when zipped after another field.
             x_field = next(f for f in group if f in DISCRETIZATION_FIELDS)
             xgroup = [x_field] + [f for f in group if f != x_field]
-            others = [g for g in groups if g is not group]
+            sampled = mr.grid_kind(conn, grid) == "sample"  # its points, not joined
+            others = [] if sampled else [g for g in groups if g is not group]
             fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
             all_x = [c["fields"].get(x_field) for c in done]
-            mr.plot_metric(axes[0], grid, xgroup, "iterations", others, "Ipopt iterations", all_x)
-            mr.plot_metric(axes[1], grid, xgroup, "time_total", others, "total time (s)", all_x, legend=False)
+            mr.plot_metric(axes[0], grid, xgroup, "iterations", others, "Ipopt iterations", all_x, lines=not sampled)
+            mr.plot_metric(axes[1], grid, xgroup, "time_total", others, "total time (s)", all_x, legend=False,
+                           lines=not sampled)
             fig.suptitle(f"{grid.title()}: iterations and time against {x_field}", fontsize=10)
             fig.tight_layout()
             mr.save(fig, out, mr.figure_name("discretization", grid, x_field))
