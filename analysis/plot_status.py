@@ -25,7 +25,6 @@ from matplotlib.patches import Patch  # noqa: E402
 import motopt_results as mr  # noqa: E402
 
 FAILED = "runner failure"  # cases.status = 'failed': the category names its reason
-MAX_EXACT_REASONS = 8  # more distinct reasons than this: their numbers are merged ("timeout after … s")
 NOT_SOLVED = "not solved yet"
 # Ipopt's ApplicationReturnStatus names: greens for converged, warm colours for stopped by a
 # limit, reds and purples for failures.
@@ -54,24 +53,46 @@ MIN_WIDTH = 6.5           # in: room for the legend
 FAILED_COLOURS = ("#000000", "#8c510a", "#543005", "#4d4d4d", "#01665e", "#003c30")
 
 
-def reason_text(reason, merge_numbers=False):
-    """The first line of a runner's failure reason; with merge_numbers its numbers become '…'."""
-    line = (reason or "no reason recorded").strip().splitlines()[0] if (reason or "").strip() else "no reason recorded"
-    return re.sub(r"[-+]?\d+(\.\d*)?([eE][-+]?\d+)?", "…", line) if merge_numbers else line
+NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?")
+
+
+def reason_text(reason):
+    """The first line of a runner's failure reason."""
+    lines = (reason or "").strip().splitlines()
+    return lines[0] if lines else "no reason recorded"
+
+
+def reason_groups(reasons):
+    """{reason: its legend text}: reasons that differ only in their numbers ('timeout after 0.21s
+    (limit 0.01s)', '… 0.22s …') share one text, where a number that differs among them is '…'
+    and one they share is kept ('timeout after …s (limit 0.01s)')."""
+    groups = {}
+    for r in set(reasons):
+        groups.setdefault(NUMBER.sub("#", reason_text(r)), []).append(r)
+    out = {}
+    for members in groups.values():
+        parts = NUMBER.split(reason_text(members[0]))
+        numbers = [NUMBER.findall(reason_text(r)) for r in members]
+        text = parts[0]
+        for k, rest in enumerate(parts[1:]):
+            values = {n[k] for n in numbers}
+            text += (values.pop() if len(values) == 1 else "…") + rest
+        for r in members:
+            out[r] = text
+    return out
 
 
 def categories(cases):
     """{case id: category}: Ipopt's return status for a done case, 'runner failure: REASON' for a
-    failed one (its cases.reason; numbers merged when there are more than MAX_EXACT_REASONS
-    distinct reasons), 'not solved yet' for a pending or running one."""
-    reasons = {c["reason"] for c in cases if c["status"] == "failed"}
-    merge = len({reason_text(r) for r in reasons}) > MAX_EXACT_REASONS
+    failed one (its cases.reason, reasons that differ only in numbers merged by reason_groups),
+    'not solved yet' for a pending or running one."""
+    texts = reason_groups(c["reason"] for c in cases if c["status"] == "failed")
     out = {}
     for c in cases:
         if c["status"] == "done":
             out[c["id"]] = c["ipopt_status"] or "unknown"
         elif c["status"] == "failed":
-            out[c["id"]] = f"{FAILED}: {reason_text(c['reason'], merge)}"
+            out[c["id"]] = f"{FAILED}: {texts[c['reason']]}"
         else:
             out[c["id"]] = NOT_SOLVED
     return out

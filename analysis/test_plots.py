@@ -148,6 +148,9 @@ class Plots(unittest.TestCase):
                 np.testing.assert_allclose(p, phi, rtol=1e-9, atol=1e-9 * np.abs(phi).max())
             else:  # without it, the script's power is the mechanical power alone
                 np.testing.assert_allclose(p, mech, rtol=1e-12, atol=1e-12 * np.abs(mech).max())
+                p, is_phi = plot_motion.power(df.assign(**{plot_motion.POWER: phi}))  # as a newer export
+                self.assertTrue(is_phi)
+                np.testing.assert_array_equal(p, phi)
             points = tomllib.loads(row["case_toml"])["discretization"]["integration_points"]
             # The criterion's own rule (M24) on φ interpolated from the samples: the stored energy,
             # up to the interpolation (O(Δt²)) and the ≤ 1 ms tail after the last sample.
@@ -173,6 +176,11 @@ class Plots(unittest.TestCase):
         self.assertGreater(plot_motion.degrees(cases[1]["df"], "RLEG_JOINT3").min(), 19.0)
         self.assertLess(plot_motion.degrees(cases[0]["df"], "RLEG_JOINT3").min(), 19.0)
         self.assertEqual(fig.axes[0].get_ylabel(), "q (deg)")
+        # The power panel's legend: the integral of each case's power over its samples.
+        legend = [t.get_text() for t in fig.axes[-1].get_legend().get_texts()]
+        for c, text in zip(cases, legend):
+            e = plot_motion.integral(c["df"]["t [s]"], plot_motion.power(c["df"])[0])
+            self.assertIn(f"= {e:.4g} J", text)
 
     def test_default_joints_are_those_that_move_most(self):
         df = self.export(self.case_id("knee", RLEG_JOINT3=20.0), 100)
@@ -262,20 +270,29 @@ class Plots(unittest.TestCase):
         self.assertEqual(len(cat_of), 4)
         for i, cat in cat_of.items():
             s, reason, ipopt = db[i]
-            self.assertEqual(cat, ipopt if s == "done" else f"runner failure: {reason}")
+            if s == "done":
+                self.assertEqual(cat, ipopt)
+                continue
+            # The reason, where numbers that differ between the failed cases may be '…' (the
+            # runner's measured time of each timeout): put this case's numbers back.
+            numbers = iter(plot_status.NUMBER.findall(reason))
+            shown = cat.removeprefix("runner failure: ")
+            self.assertTrue(cat.startswith("runner failure: "), cat)
+            self.assertEqual(plot_status.NUMBER.sub(lambda m: next(numbers), shown.replace("…", "0")), reason)
+            self.assertIn("(limit 0.01s)", shown)  # the number they share stays
         failed = [i for i in cat_of if db[i][0] == "failed"]
         self.assertEqual(len(failed), 2)
         self.assertTrue(all("timeout" in db[i][1] for i in failed))
         legend = [t.get_text() for t in fig.legends[0].get_texts()]
         for i in failed:  # the legend says why, with the letter its cells carry
-            self.assertTrue(any(db[i][1] in t for t in legend), legend)
+            self.assertIn(f"(a) {cat_of[i]} (2)", legend)
         cells = [t.get_text() for t in fig.axes[0].texts]
         self.assertEqual(sorted(cells), sorted(["3", str(self.iterations(self.case_id("mix", max_iter=1000, cr=50.0))), "a", "a"]))
         self.assertEqual(len(fig.axes[0].images), 1)  # a grid: a map of cells
         out = os.path.join(self.tmp, "status")
         r = run(os.path.join(HERE, "plot_status.py"), self.db, "--out", out)
         for i in failed:
-            self.assertIn(f"case {i} (a) runner failure: {db[i][1]}", r.stdout)
+            self.assertIn(f"case {i} (a) {cat_of[i]}", r.stdout)
         for f in os.listdir(out):
             self.assertPng(os.path.join(out, f))
         self.assertEqual(len(os.listdir(out)), 4)  # knee, iters, lhs, mix
