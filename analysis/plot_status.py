@@ -281,11 +281,11 @@ def main():
             mr.save(fig, out, name)
             plt.close(fig)
             written += 1
-        letters = failure_letters(order_categories(categories(grid.cases).values()))
+        cat_of = categories(grid.cases)
+        letters = failure_letters(order_categories(cat_of.values()))
         for c in grid.cases:
-            cat = categories(grid.cases)[c["id"]]
-            if cat in letters:
-                print(f"{grid.title()}: case {c['id']} ({letters[cat]}) {cat}")
+            if cat_of[c["id"]] in letters:  # each failed case with its own reason
+                print(f"{grid.title()}: case {c['id']} ({letters[cat_of[c['id']]]}) {FAILED}: {reason_text(c['reason'])}")
     if written == 0:
         print("no grid with a swept axis: nothing to plot")
 

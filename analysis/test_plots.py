@@ -292,7 +292,7 @@ class Plots(unittest.TestCase):
         out = os.path.join(self.tmp, "status")
         r = run(os.path.join(HERE, "plot_status.py"), self.db, "--out", out)
         for i in failed:
-            self.assertIn(f"case {i} (a) {cat_of[i]}", r.stdout)
+            self.assertIn(f"case {i} (a) runner failure: {db[i][1]}", r.stdout)
         for f in os.listdir(out):
             self.assertPng(os.path.join(out, f))
         self.assertEqual(len(os.listdir(out)), 4)  # knee, iters, lhs, mix
