@@ -447,13 +447,14 @@ DEFAULT_MOTOPT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__
 
 def find_case(conn, key, db_name="database"):
     """The cases row (with its results columns) that `motopt export DB KEY` resolves: a case id,
-    else a prefix of its hash; exits with one line naming KEY when there is none."""
+    else a prefix of at least 6 hex digits of its hash; exits with one line naming KEY when there
+    is none."""
     sql = ("SELECT c.*, " + ", ".join(f"r.{k} AS {k}" for k in RESULT_COLUMNS) + " FROM cases c "
            "LEFT JOIN results r ON r.case_id = c.id WHERE ")
     row = None
     if key.isdigit():
         row = conn.execute(sql + "c.id = ?", (int(key),)).fetchone()
-    if row is None and re.fullmatch(r"[0-9a-fA-F]+", key):
+    if row is None and re.fullmatch(r"[0-9a-fA-F]{6,}", key):
         rows = conn.execute(sql + "substr(c.hash, 1, length(?1)) = ?1 LIMIT 2", (key.lower(),)).fetchall()
         if len(rows) > 1:
             fail(f"{db_name}: case '{key}': several cases have a hash starting so (give more digits)")
