@@ -22,3 +22,8 @@ endif()
 # The analysis scripts' math (Morris, Sobol indices, tornado) against closed forms, with Debian's python3.
 add_test(NAME analysis.test_gsa COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/analysis/test_gsa.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+
+# The plotting scripts on a small database solved by the real binary (energy, degrees, iterations, failure reasons).
+add_test(NAME analysis.test_plots COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/analysis/test_plots.py --motopt $<TARGET_FILE:motopt>
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(analysis.test_plots PROPERTIES TIMEOUT 600)
