@@ -93,8 +93,8 @@ try {
 
   const started = Date.now();
   await page.goto(url, { waitUntil: 'load' });
-  const ready = await page.waitForFunction(() => window.motoptViewer && window.motoptViewer.ready, null, { timeout: 15000 })
-    .then(() => true, () => false);
+  const ready = await page.waitForFunction(() => window.motoptViewer && (window.motoptViewer.ready || window.motoptViewer.errors.length),
+    null, { timeout: 15000 }).then(() => page.evaluate(() => window.motoptViewer.ready), () => false);
   const pageErrors = await page.evaluate(() => (window.motoptViewer ? window.motoptViewer.errors : ['no window.motoptViewer']));
   check(ready, `motoptViewer.ready (${Date.now() - started} ms after opening)`);
   if (!ready) throw new Error(`the page never became ready: ${[...pageErrors, ...problems].join('; ') || 'no error reported'}`);
@@ -102,7 +102,10 @@ try {
   const info = await page.evaluate(() => {
     const c = window.MOTOPT_VIEW.cases[0];
     const root = c.links.find((l) => l.parent === null);
-    return { tf: c.tf, n: window.MOTOPT_VIEW.cases.length, support: c.sole ? c.sole.link : null,
+    const cs = window.MOTOPT_VIEW.cases;
+    const charts = (c.joints.length ? 2 : 0) + 4 + (cs.some((k) => Array.isArray(k.series.power)) ? 1 : 0)
+      + (cs.some((k) => k.convergence && k.convergence.iter && k.convergence.iter.length) ? 4 : 0);
+    return { tf: c.tf, n: cs.length, charts, support: c.sole ? c.sole.link : null,
       waist: root ? root.name : null, foot: c.feet && c.feet.length ? c.feet[0].link : null };
   });
   console.log(`case 0: tf ${info.tf} s, ${info.n} case(s), support link ${info.support}, waist ${info.waist}, free foot ${info.foot}`);
@@ -158,17 +161,25 @@ try {
     `the support foot stays: ${ns} of ${area(supportBox)} px (${(100 * ns / Math.max(area(supportBox), 1)).toFixed(1)}%) changed around it (need ≤ 5%)`);
   check(B.at.cursor > A.at.cursor + 5, `the chart cursor follows the clock: ${A.at.cursor.toFixed(1)} → ${B.at.cursor.toFixed(1)} px`);
 
-  const charts = await page.evaluate(() => [...document.querySelectorAll('#motopt-charts .mv-chart')].map((div) => {
-    const cv = div.querySelector('canvas');
-    const title = div.querySelector('h2')?.firstChild?.textContent || '?';
-    if (!cv || !cv.width) return { title, drawn: 0, total: 0 };
-    const d = cv.getContext('2d').getImageData(0, 0, cv.width, cv.height).data;
-    let drawn = 0;
-    for (let k = 3; k < d.length; k += 4) if (d[k] > 0) ++drawn;
-    return { title, drawn, total: cv.width * cv.height };
-  }));
-  check(charts.length >= 8, `${charts.length} charts (q, u, CoP x, CoP y, force, moment, power, convergence)`);
-  for (const c of charts) check(c.drawn >= 300, `chart "${c.title}": ${c.drawn} of ${c.total} canvas px drawn (need ≥ 300)`);
+  // A chart is drawn when its canvas holds pixels of the case colours (the legend's swatches),
+  // not only the axes and grid.
+  const charts = await page.evaluate(() => {
+    const colours = [...document.querySelectorAll('.mv-legend .mv-swatch')]
+      .map((e) => getComputedStyle(e).backgroundColor.match(/\d+/g).slice(0, 3).map(Number));
+    return [...document.querySelectorAll('#motopt-charts .mv-chart')].map((div) => {
+      const cv = div.querySelector('canvas');
+      const title = div.querySelector('h2')?.firstChild?.textContent || '?';
+      if (!cv || !cv.width) return { title, drawn: 0, total: 0 };
+      const d = cv.getContext('2d').getImageData(0, 0, cv.width, cv.height).data;
+      let drawn = 0;
+      for (let k = 0; k < d.length; k += 4) {
+        if (d[k + 3] > 128 && colours.some((c) => Math.abs(d[k] - c[0]) + Math.abs(d[k + 1] - c[1]) + Math.abs(d[k + 2] - c[2]) < 40)) ++drawn;
+      }
+      return { title, drawn, total: cv.width * cv.height };
+    });
+  });
+  check(charts.length === info.charts, `${charts.length} charts, expected ${info.charts} (q, u, CoP x, CoP y, force, moment; power; objective, inf_pr, inf_du, mu)`);
+  for (const c of charts) check(c.drawn >= 300, `chart "${c.title}": ${c.drawn} of ${c.total} canvas px in the case colours (need ≥ 300)`);
 
   if (outDir) {
     writeFileSync(join(outDir, 'page.png'), await page.screenshot({ fullPage: true }));

@@ -4,12 +4,14 @@
 
     /usr/bin/python3 make_fixture.py MOTOPT DB CASE [CASE...] --out DATA.json [--rate HZ]
 
-Only for development (tests use the real `motopt view`). Link poses carry the exported origins
-with identity orientations; visuals are capsules from each link origin to its children's origins
-at t = 0; power is u·q̇ (no Joule losses); sole, targets and instants are those of the kick
+Only for development (tests use the real `motopt view`). Link poses carry the exported origins;
+their orientations are fitted (Kabsch) to carry each link's children's origins from t = 0 to t,
+leaves take their parent's, the feet stay level; visuals are capsules (cylinders for the legs)
+from each link origin to its children's origins at t = 0; power is u·q̇ (no Joule losses); sole, targets and instants are those of the kick
 (studies/kick.toml) with the case's number of constraint instants read from its case TOML.
 """
 import argparse, csv, json, os, subprocess, sys, tempfile, tomllib
+import numpy as np
 
 p = argparse.ArgumentParser()
 p.add_argument("motopt"); p.add_argument("db"); p.add_argument("cases", nargs="+")
@@ -21,6 +23,26 @@ def query(sql):
     r = subprocess.run([a.motopt, "query", a.db, sql, "--format", "json"], check=True,
                        capture_output=True, text=True)
     return json.loads(r.stdout)
+
+
+def quat(R):   # [x, y, z, w] of a rotation matrix
+    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = np.copysign(np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+    return [x, y, z, w]
+
+
+def fit(P, Q):   # the rotation R minimizing |R P − Q| (columns: vectors); one vector: the shortest arc
+    if P.shape[1] == 1:
+        a, b = P[:, 0] / np.linalg.norm(P[:, 0]), Q[:, 0] / np.linalg.norm(Q[:, 0])
+        v, c = np.cross(a, b), float(a @ b)
+        if c < -1 + 1e-9: return np.eye(3)
+        V = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+        return np.eye(3) + V + V @ V / (1 + c)
+    U, _, Vt = np.linalg.svd(Q @ P.T)
+    D = np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))])
+    return U @ D @ Vt
 
 
 def read_csv(path):
@@ -52,7 +74,14 @@ for key in a.cases:
         vis = []
         for c in children[n]:
             d = [pos0[c][k] - pos0[n][k] for k in range(3)]
-            if sum(x * x for x in d) > 1e-6:
+            L = float(np.linalg.norm(d))
+            if L < 1e-3:
+                continue
+            if "LEG" in n:   # a cylinder along the segment: its z axis onto d, centred on it
+                R = fit(np.array([[0.0], [0.0], [1.0]]), np.array(d).reshape(3, 1))
+                vis.append({"origin": [d[0] / 2, d[1] / 2, d[2] / 2] + quat(R), "color": [0.55, 0.6, 0.68, 1],
+                            "type": "cylinder", "radius": 0.04, "length": L})
+            else:
                 vis.append({"origin": [0, 0, 0, 0, 0, 0, 1], "color": None, "type": "capsule",
                             "radius": 0.035, "from": [0, 0, 0], "to": d})
         if n.endswith("LEG_LINK5"):
@@ -67,8 +96,24 @@ for key in a.cases:
             vis.append({"origin": [0, 0, 0, 0, 0, 0, 1], "color": None, "type": "sphere", "radius": 0.04})
         link_list.append({"name": n, "parent": parents.get(n), "visuals": vis})
     t = [r[0] for r in tr]
-    poses = [sum(([r[1 + 3 * i], r[2 + 3 * i], r[3 + 3 * i], 0, 0, 0, 1] for i in range(len(names))), [])
-             for r in lr]
+    pos = np.array([[r[1 + 3 * i: 4 + 3 * i] for i in range(len(names))] for r in lr])   # [n][links][3]
+    ix = {nm: i for i, nm in enumerate(names)}
+    poses = []
+    for k in range(len(lr)):
+        Rs = {}
+        for nm in names:
+            ch = [c for c in children[nm] if np.linalg.norm(pos[0, ix[c]] - pos[0, ix[nm]]) > 1e-3]
+            if ch and not nm.endswith("LEG_LINK5"):
+                P = np.array([pos[0, ix[c]] - pos[0, ix[nm]] for c in ch]).T
+                Q = np.array([pos[k, ix[c]] - pos[k, ix[nm]] for c in ch]).T
+                Rs[nm] = fit(P, Q)
+        row = []
+        for nm in names:
+            R = Rs.get(nm)
+            if R is None and not nm.endswith("LEG_LINK5"):
+                R = Rs.get(parents.get(nm), np.eye(3))
+            row += list(pos[k, ix[nm]]) + quat(np.eye(3) if R is None else R)
+        poses.append([float(v) for v in row])
     q = [[r[col["q_" + j]] for j in joints] for r in tr]
     qd = [[r[col["qd_" + j]] for j in joints] for r in tr]
     u = [[r[col["u_" + j]] for j in joints] for r in tr]

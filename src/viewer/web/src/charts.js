@@ -69,8 +69,13 @@ export class Charts {
       this.uPlot = this.timeChart('u (N·m)', this.jointData.u(), this.caseSeries(), '(the same joint)');
     }
 
+    // No CoP where f_z = 0: leave those gaps open when every case samples the same times
+    // (otherwise the union of their times puts gaps between any two cases' samples).
+    const longest = ts.reduce((a, b) => (b.length > a.length ? b : a));
+    const shared = ts.every((x) => x.every((v, i) => Math.abs(v - longest[i]) < 1e-9));
     for (const [axis, name] of [[0, 'x'], [1, 'y']]) {   // CoP against each case's sole bounds
-      const xs = [...ts], ys = cases.map((c) => c.series.cop.map((r) => r[axis])), series = this.caseSeries();
+      const xs = [...ts], ys = cases.map((c) => c.series.cop.map((r) => r[axis]));
+      const series = this.caseSeries().map((s) => ({ ...s, spanGaps: !shared }));
       cases.forEach((c, i) => {
         if (!c.sole) return;
         for (const v of name === 'x' ? c.sole.x : c.sole.y) {
@@ -140,7 +145,7 @@ export class Charts {
   make(div, data, series, scales, axes) {
     const width = Math.max(div.clientWidth - 12, 200);
     const u = new uPlot({
-      width, height: 170, series: [{}, ...series.map((s) => ({ spanGaps: true, ...s }))],
+      width, height: 170, series: [{}, ...series.map((s) => ({ spanGaps: true, ...s }))],   // gaps: the union of several cases' x
       scales, axes, legend: { show: false },
       cursor: { drag: { x: false, y: false, setScale: false }, points: { show: false } },
     }, data, div);

@@ -55,7 +55,8 @@ function start() {
   stage.append(el('div', { className: 'mv-help' },
     'space play/pause · ←/→ step · Home/End · drag: orbit, wheel: zoom, right-drag: pan · click a chart to seek'));
   stage.append(el('div', { className: 'mv-overlay-key' },
-    'sole: grey rectangle, CoP: line on it · foot path: dashed, dots at the constraint instants · targets: orange'));
+    `${cases.length > 1 ? `case ${cases[0].key} solid, the others ghosted in their colour · ` : ''}`
+    + 'sole: grey rectangle, CoP: line on it · foot path: dashed, dots at the constraint instants · targets: orange'));
 
   // Controls: play/pause, time, slider with the constraint instants as ticks, speed, layout.
   const play = el('button', { className: 'mv-play', type: 'button', textContent: '▶ play' });
@@ -63,9 +64,11 @@ function start() {
   const slider = el('input', { type: 'range', min: 0, max: tmax, step: 'any', value: 0 });
   slider.setAttribute('aria-label', 'time');
   const ticks = el('div', { className: 'mv-ticks' });
+  const row = 8 / cases.length;   // one row of ticks per case, in its colour
   cases.forEach((c, i) => {
     for (const ti of c.instants || []) {
-      ticks.append(el('span', { style: `left:${(100 * ti) / (tmax || 1)}%;background:${caseColor(i)}`, title: `instant t = ${ti.toFixed(3)} s` }));
+      ticks.append(el('span', { style: `left:${(100 * ti) / (tmax || 1)}%;top:${i * row}px;height:${Math.max(row, 2)}px;`
+        + `background:${caseColor(i)}`, title: `case ${c.key}: constraint instant t = ${ti.toFixed(3)} s` }));
     }
   });
   const speed = el('select', { title: 'playback speed' });

@@ -88,20 +88,20 @@ class CaseView {
       return g;
     });
     this.linkIndex = new Map(c.links.map((l, i) => [l.name, i]));
-    const lineMat = new LineBasicMaterial({ color: this.color });
 
-    if (c.sole) {   // the support sole, its CoP trace, and a dot at the current CoP
+    if (c.sole) {   // the support sole, its CoP trace and a dot at the current CoP, drawn through the foot
       const s = c.sole, z = s.z;
-      this.root.add(polyline([[s.x[0], s.y[0], z], [s.x[1], s.y[0], z], [s.x[1], s.y[1], z], [s.x[0], s.y[1], z]],
-        new LineBasicMaterial({ color: 0x39424e }), true));
+      const onTop = (o) => { o.material.depthTest = false; o.renderOrder = 3; return o; };
+      this.root.add(onTop(polyline([[s.x[0], s.y[0], z], [s.x[1], s.y[0], z], [s.x[1], s.y[1], z], [s.x[0], s.y[1], z]],
+        new LineBasicMaterial({ color: 0x39424e }), true)));
       const sole = new Mesh(new BoxGeometry(s.x[1] - s.x[0], s.y[1] - s.y[0], 0.001),
         new MeshBasicMaterial({ color: 0xc9ced6, transparent: true, opacity: 0.5, depthWrite: false }));
       sole.position.set((s.x[0] + s.x[1]) / 2, (s.y[0] + s.y[1]) / 2, z - 0.001);
       this.root.add(sole);
-      const cop = c.series.cop.filter((r) => r[0] !== null).map((r) => [r[0], r[1], z + 0.002]);
-      if (cop.length > 1) this.root.add(polyline(cop, lineMat));
-      this.copDot = new Mesh(new CircleGeometry(0.008, 16), new MeshBasicMaterial({ color: this.color }));
-      this.copDot.position.z = z + 0.003;
+      const cop = c.series.cop.filter((r) => r[0] !== null).map((r) => [r[0], r[1], z]);
+      if (cop.length > 1) this.root.add(onTop(polyline(cop, new LineBasicMaterial({ color: this.color }))));
+      this.copDot = onTop(new Mesh(new CircleGeometry(0.007, 16), new MeshBasicMaterial({ color: this.color })));
+      this.copDot.position.z = z;
       this.root.add(this.copDot);
     }
     for (const f of c.feet || []) {   // the free foot's path, its position at each constraint instant
@@ -210,7 +210,7 @@ export class SceneView {
       (b.min.z + b.max.z) / 2);
     const size = Math.max(b.max.z - b.min.z, (b.max.y - b.min.y) + (n - 1) * this.width, 0.5);
     const dist = 0.62 * size / Math.tan((35 / 2) * Math.PI / 180);
-    const dir = new Vector3(0.38, -0.9, 0.22).normalize();   // from the robot's right, a little in front
+    const dir = new Vector3(0.42, -0.85, 0.38).normalize();   // from the robot's right, in front, above
     this.camera.position.copy(center).addScaledVector(dir, dist);
     this.controls.target.copy(center);
     this.controls.update();
