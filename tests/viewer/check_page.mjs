@@ -146,19 +146,22 @@ try {
       `robot drawn at t = ${s.t.toFixed(3)} s: ${n} of ${area(box)} px (${(100 * n / Math.max(area(box), 1)).toFixed(1)}%) in ${boxText(box)} are not background (need ≥ 1500 and ≥ 15%)`);
   }
   const changed = (x, y) => dist(pixelAt(A.img, x, y), pixelAt(B.img, x, y)) > BG_DIFF;
-  // The free foot's origin at both instants; the support ankle down to its sole (screen y grows downwards).
+  // The free foot's origin at both instants (seen from the side at 0.25·tf it is near the support
+  // shin, which stays: "a lot" is relative to the support foot's region, with a floor); the support
+  // ankle down to its sole (screen y grows downwards).
   const footBox = clampBox(around([A.at.foot, B.at.foot], 0.12 * L), img);
   const sp = A.at.support;
   const supportBox = clampBox({ x0: sp.x - 0.12 * L, x1: sp.x + 0.12 * L, y0: sp.y - 0.04 * L, y1: sp.y + 0.2 * L }, img);
   check(!overlap(footBox, supportBox), `free-foot region ${boxText(footBox)} and support-foot region ${boxText(supportBox)} do not overlap`);
   const nf = countIn(footBox, changed), ns = countIn(supportBox, changed);
+  const ff = nf / Math.max(area(footBox), 1), fs = ns / Math.max(area(supportBox), 1);
   const robotAtSupport = countIn(supportBox, (x, y) => dist(pixelAt(A.img, x, y), bg) > BG_DIFF);
-  check(nf / Math.max(area(footBox), 1) >= 0.15,
-    `the free foot moves: ${nf} of ${area(footBox)} px (${(100 * nf / Math.max(area(footBox), 1)).toFixed(1)}%) changed around it (need ≥ 15%)`);
   check(robotAtSupport / Math.max(area(supportBox), 1) >= 0.2,
     `the support foot is drawn: ${robotAtSupport} of ${area(supportBox)} px not background (need ≥ 20%)`);
   check(ns / Math.max(area(supportBox), 1) <= 0.05,
-    `the support foot stays: ${ns} of ${area(supportBox)} px (${(100 * ns / Math.max(area(supportBox), 1)).toFixed(1)}%) changed around it (need ≤ 5%)`);
+    `the support foot stays: ${ns} of ${area(supportBox)} px (${(100 * fs).toFixed(1)}%) changed around it (need ≤ 5%)`);
+  check(nf >= 300 && ff >= 0.05 && ff >= 10 * fs,
+    `the free foot moves: ${nf} of ${area(footBox)} px (${(100 * ff).toFixed(1)}%) changed around it (need ≥ 300 px, ≥ 5% and ≥ 10× the support foot's ${(100 * fs).toFixed(1)}%)`);
   check(B.at.cursor > A.at.cursor + 5, `the chart cursor follows the clock: ${A.at.cursor.toFixed(1)} → ${B.at.cursor.toFixed(1)} px`);
 
   // A chart is drawn when its canvas holds pixels of the case colours (the legend's swatches),
