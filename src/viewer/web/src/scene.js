@@ -69,6 +69,7 @@ class CaseView {
     this.color = new Color(caseColor(index));
     const ghost = index > 0;
     const materials = new Map();
+    this.materials = materials;
     const material = (rgba) => {   // case 0 in its own colours; later cases tinted and see-through
       const key = ghost ? 'ghost' : (rgba ? rgba.join(',') : 'grey');
       if (!materials.has(key)) {
@@ -203,7 +204,11 @@ export class SceneView {
   /// 'overlay': all cases in one place (later ones ghosted); 'side': case k shifted by k·width in y.
   layout(mode) {
     this.mode = mode;
-    this.cases.forEach((cv, k) => cv.root.position.set(0, mode === 'side' ? -k * this.width : 0, 0));
+    this.cases.forEach((cv, k) => {
+      cv.root.position.set(0, mode === 'side' ? -k * this.width : 0, 0);
+      const ghost = cv.materials.get('ghost');   // see-through only where it overlays case 0
+      if (ghost) { ghost.opacity = mode === 'side' ? 0.85 : 0.38; ghost.depthWrite = mode === 'side'; }
+    });
     const n = mode === 'side' ? this.cases.length : 1;
     const b = this.bounds;
     const center = new Vector3((b.min.x + b.max.x) / 2, (b.min.y + b.max.y) / 2 - (n - 1) * this.width / 2,
