@@ -26,6 +26,8 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 # Boost.Random (the study samplers' generators and Sobol sequence) and Boost.Tokenizer (CSV), headers only.
 find_package(Boost 1.74 REQUIRED)
+# yaml-cpp: motopt export --format joint-trajectory (src/export/formats/joint_trajectory.cpp).
+find_package(yaml-cpp REQUIRED)
 
 # Version and git commit baked into the binary (part of every case's hash).
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
@@ -46,7 +48,8 @@ endif()
 file(GLOB MOTOPT_LIB_SOURCES CONFIGURE_DEPENDS
      src/model/*.cpp src/dynamics/*.cpp src/trajectory/*.cpp src/problem/*.cpp
      src/problem/constraints/*.cpp src/problem/criteria/*.cpp
-     src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/study/executors/*.cpp src/store/*.cpp)
+     src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/study/executors/*.cpp src/store/*.cpp
+     src/export/*.cpp src/export/formats/*.cpp)
 if(MPI_C_FOUND)
   list(REMOVE_ITEM MOTOPT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/study/executors/mpi_unavailable.cpp)
 else()
@@ -55,7 +58,8 @@ endif()
 add_library(motopt_lib STATIC ${MOTOPT_LIB_SOURCES})
 target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus
-                      OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT PkgConfig::TINYXML2 nlohmann_json::nlohmann_json xxhash Boost::headers)
+                      OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT PkgConfig::TINYXML2 nlohmann_json::nlohmann_json xxhash Boost::headers
+                      yaml-cpp)
 target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
 # EIGEN_DONT_PARALLELIZE: with OpenMP on, Eigen would run its matrix products on all cores by
 # itself; motopt chooses its threads (solver.threads, the runner's jobs), and Eigen's own threads

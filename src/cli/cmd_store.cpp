@@ -1,25 +1,20 @@
-// motopt query / show / export: reading a results database (src/store, schema in store/schema.md).
+// motopt query / show: reading a results database (src/store, schema in store/schema.md); export is cmd_export.cpp.
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
-#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
 #include "cli/commands.hpp"
 #include "cli/output.hpp"
-#include "dynamics/rnea.hpp"
 #include "model/errors.hpp"
-#include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
 #include "store/database.hpp"
-#include "study/study.hpp"
 
 namespace motopt::cli {
 namespace {
@@ -208,80 +203,6 @@ void run_show(const std::string& path, const std::string& case_key) {
   }
 }
 
-// ---------------------------------------------------------------------------------------------
-// export
-
-/// Each URDF link's parent link (null for the URDF root), for drawing the robot as a stick figure.
-nlohmann::ordered_json urdf_parents(const Model& model) {
-  std::map<std::string, nlohmann::ordered_json> sorted;
-  for (const LinkFrame& l : model.links)
-    sorted[l.name] = l.urdf_parent.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(l.urdf_parent);
-  nlohmann::ordered_json j = nlohmann::ordered_json::object();
-  for (const auto& [k, v] : sorted) j[k] = v;
-  return j;
-}
-
-/// One row per sample: t, then each link frame origin's world position (m), in model.links order.
-void write_links_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s) {
-  out << "t";
-  for (const auto& l : model.links) out << "," << l.name << "_x," << l.name << "_y," << l.name << "_z";
-  out << "\n" << std::setprecision(10);
-  dynamics::Data data(model);
-  for (const auto& r : s) {
-    dynamics::forward_kinematics(model, data, r.q);
-    out << r.t;
-    for (int l = 0; l < static_cast<int>(model.links.size()); ++l) {
-      const Vector3 p_WoLo_W = dynamics::link_pose(model, data, l).p;
-      out << "," << p_WoLo_W.x() << "," << p_WoLo_W.y() << "," << p_WoLo_W.z();
-    }
-    out << "\n";
-  }
-}
-
-struct ExportOptions {
-  std::string db, case_key, csv, links;
-  double rate = 100.0;
-};
-
-void run_export(const ExportOptions& o) {
-  check_sample_rate(o.rate);
-  if (o.csv.empty() && o.links.empty()) throw InputError("export: give --csv FILE and/or --links FILE");
-  if (o.links == "-") throw InputError("--links -: the links CSV comes with a .parents.json beside it: give a file");
-  store::Database db = store::Database::open(o.db, store::Access::kReadOnly);
-  const store::StoredCase sc = db.find_case(o.case_key);
-  const std::string name = o.db + ": case " + std::to_string(sc.id) + " (" + sc.hash.substr(0, 12) + ")";
-  if (!sc.trajectory) throw InputError(name + " is " + sc.status + ": it has no stored trajectory");
-  const problem::Case c = study::parse_case_text(sc.case_toml, name);
-  const Model model = solver::load_case_model(c);
-  if (model.joint_names != sc.trajectory->joints)
-    throw InputError(name + ": the joints of " + c.urdf + " differ from those the case was solved with");
-  problem::MotionProblem problem(c, model);
-  if (static_cast<int>(sc.trajectory->x.size()) != problem.num_variables())
-    throw InputError(name + ": " + std::to_string(sc.trajectory->x.size()) + " stored variables, the case has " +
-                     std::to_string(problem.num_variables()));
-  const std::vector<problem::TrajectorySample> samples = problem.sample(sc.trajectory->x.data(), o.rate);
-  // Every output is opened before anything is written: a bad path leaves no half-done export.
-  std::optional<OutputFile> csv, links, parents;
-  if (!o.csv.empty()) csv.emplace(o.csv, "--csv");
-  if (!o.links.empty()) links.emplace(o.links, "--links"), parents.emplace(o.links + ".parents.json", "--links");
-  // With --csv -, standard output carries only the CSV; the report goes to stderr.
-  FILE* report = csv && csv->is_stdout() ? stderr : stdout;
-  if (csv) {
-    write_trajectory_csv(csv->stream(), model, samples);
-    csv->close();
-    std::fprintf(report, "wrote %s (%zu samples at %g Hz, tf %.4f s)\n", csv->is_stdout() ? "the CSV to standard output" : o.csv.c_str(), samples.size(), o.rate,
-                 problem.tf(sc.trajectory->x.data()));
-  }
-  if (links) {
-    write_links_csv(links->stream(), model, samples);
-    links->close();
-    parents->stream() << urdf_parents(model).dump(1) << "\n";
-    parents->close();
-    std::fprintf(report, "wrote %s (%zu links) and %s.parents.json\n", o.links.c_str(), model.links.size(),
-                 o.links.c_str());
-  }
-}
-
 }  // namespace
 
 void add_query_command(CLI::App& app) {
@@ -309,18 +230,6 @@ void add_show_command(CLI::App& app) {
   sub->add_option("db", *db, "results database (.sqlite)")->required();
   sub->add_option("case", *case_key, "a case id, or at least 6 hex digits of its hash: its stored sensitivities");
   sub->callback([db, case_key] { run_show(*db, *case_key); });
-}
-
-void add_export_command(CLI::App& app) {
-  auto o = std::make_shared<ExportOptions>();
-  CLI::App* sub = app.add_subcommand("export", "Resample a stored case's optimal motion to CSV");
-  sub->add_option("db", o->db, "results database (.sqlite)")->required();
-  sub->add_option("case", o->case_key, "case id, or at least 6 hex digits of its hash")->required();
-  sub->add_option("--csv", o->csv, "trajectory CSV (t, q_*, qd_*, qdd_*, u_* in the URDF's joint order, base wrench, CoP; units in the header); - for standard output");
-  sub->add_option("--links", o->links,
-                  "CSV of every link origin's world position (t, <link>_x, _y, _z), plus FILE.parents.json");
-  sub->add_option("--rate", o->rate, "sample rate, Hz (samples at t = k/rate; at most 10000)")->capture_default_str();
-  sub->callback([o] { run_export(*o); });
 }
 
 }  // namespace motopt::cli

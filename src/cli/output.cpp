@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "export/formats/formats.hpp"
 #include "model/errors.hpp"
 #include "solver/result_json.hpp"
 #include "solver/sensitivity.hpp"
@@ -68,32 +69,9 @@ void write_result_json(const std::string& path, const problem::Case& c, const Mo
   out.close();
 }
 
-void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s) {
-  const std::vector<int>& order = model.urdf_joint_order;
-  out << "t [s]";
-  for (const auto& [prefix, unit] : {std::pair{"q_", "rad"}, {"qd_", "rad/s"}, {"qdd_", "rad/s^2"}, {"u_", "N.m"}})
-    for (int k : order) out << "," << prefix << model.joint_names[k] << " [" << unit << "]";
-  out << ",f_x [N],f_y [N],f_z [N],m_x [N.m],m_y [N.m],m_z [N.m],cop_x [m],cop_y [m]\n";
-  out << std::setprecision(10);
-  auto cop = [&out](double v) {
-    out << ",";
-    if (std::isfinite(v)) out << v;
-  };
-  for (const auto& r : s) {
-    out << r.t;
-    for (const Eigen::VectorXd* v : {&r.q, &r.qd, &r.qdd, &r.u})
-      for (int k : order) out << "," << (*v)[k];
-    out << "," << r.base_wrench[3] << "," << r.base_wrench[4] << "," << r.base_wrench[5] << "," << r.base_wrench[0]
-        << "," << r.base_wrench[1] << "," << r.base_wrench[2];
-    cop(r.cop_x);
-    cop(r.cop_y);
-    out << "\n";
-  }
-}
-
 void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s) {
   OutputFile out(path, "");
-  write_trajectory_csv(out.stream(), model, s);
+  exports::write_trajectory_csv(out.stream(), model, s);
   out.close();
 }
 

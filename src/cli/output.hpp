@@ -33,6 +33,7 @@ class OutputFile {
   /// Flushes; throws InputError when anything could not be written (a full disk, a closed pipe).
   void close();
   bool is_stdout() const { return !file_; }
+  const std::string& path() const { return path_; }
 
  private:
   std::string path_, what_;
@@ -41,9 +42,7 @@ class OutputFile {
 };
 
 void write_result_json(const std::string& path, const problem::Case& c, const Model& model, const solver::SolveResult& r);
-/// One row per sample: t, q_*, qd_*, qdd_*, u_* (joints in the URDF's order), the base wrench
-/// f_x f_y f_z m_x m_y m_z, cop_x cop_y (empty where f_z = 0); units in the header, e.g. "q_J [rad]".
-void write_trajectory_csv(std::ostream& out, const Model& model, const std::vector<problem::TrajectorySample>& s);
+/// The trajectory CSV (exports::write_trajectory_csv, src/export/README.md "csv") into the file `path`.
 void write_trajectory_csv(const std::string& path, const Model& model, const std::vector<problem::TrajectorySample>& s);
 void print_result_summary(std::ostream& os, const problem::Case& c, const solver::SolveResult& r);
 
