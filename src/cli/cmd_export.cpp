@@ -111,8 +111,16 @@ void run_export(const ExportOptions& o) {
                      std::to_string(problem.num_variables()));
   const double* x = sc.trajectory->x.data();
 
+  std::map<std::string, std::string> seen;  // file (as an absolute path) → the option naming it
   for (const Target& t : targets)
-    for (const std::string& path : t.exporter->files(t.out)) OpenedFiles::check(path, t.option);
+    for (const std::string& path : t.exporter->files(t.out)) {
+      OpenedFiles::check(path, t.option);
+      if (path == "-") continue;
+      std::error_code ec;
+      const std::string key = std::filesystem::weakly_canonical(path, ec).string();
+      if (!seen.emplace(ec ? path : key, t.option).second)
+        throw InputError(t.option + " " + path + ": also written by " + seen[ec ? path : key] + ": give another path");
+    }
   OpenedFiles files;
   std::vector<std::vector<size_t>> file_of(targets.size());
   size_t n = 0;
