@@ -6,7 +6,7 @@ find_library(KDL_PARSER_LIBRARY kdl_parser REQUIRED)
 
 file(GLOB MOTOPT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(motopt_tests ${MOTOPT_TEST_SOURCES})
-target_link_libraries(motopt_tests PRIVATE motopt_lib GTest::gtest_main ${orocos_kdl_LIBRARIES} ${KDL_PARSER_LIBRARY})
+target_link_libraries(motopt_tests PRIVATE motopt_lib GTest::gtest_main ${orocos_kdl_LIBRARIES} ${KDL_PARSER_LIBRARY} yaml-cpp)
 target_include_directories(motopt_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(motopt_tests PRIVATE MOTOPT_BINARY="$<TARGET_FILE:motopt>")
 add_dependencies(motopt_tests motopt)

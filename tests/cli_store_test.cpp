@@ -232,7 +232,7 @@ TEST_F(CliStoreTest, ExportResamplesAStoredCaseAtTheRequestedRate) {
   std::string header = "t [s]";
   for (const auto& [prefix, unit] : {std::pair{"q_", "rad"}, {"qd_", "rad/s"}, {"qdd_", "rad/s^2"}, {"u_", "N.m"}})
     for (int j : model.urdf_joint_order) header += "," + std::string(prefix) + model.joint_names[j] + " [" + unit + "]";
-  header += ",f_x [N],f_y [N],f_z [N],m_x [N.m],m_y [N.m],m_z [N.m],cop_x [m],cop_y [m]";
+  header += ",f_x [N],f_y [N],f_z [N],m_x [N.m],m_y [N.m],m_z [N.m],cop_x [m],cop_y [m],power [W]";
   EXPECT_EQ(rows[0], header);
   // The URDF's joint order, read from the file itself (the model's order starts at the support foot).
   std::vector<std::string> urdf_order;

@@ -439,6 +439,8 @@ std::vector<Row> table() {
   add("show_ok", "show {DB}", 0, {"tiny_study"}, "good");
   add("export_ok", "export {DB} 1 --csv {OUT}/t.csv", 0, {"t.csv"}, "good");
   add("export_links_ok", "export {DB} 1 --links {OUT}/links.csv", 0, {"links.csv"}, "good");
+  add("export_seqplay_ok", "export {DB} 1 --format seqplay --out {OUT}/p", 0, {"p.pos", "p.hip"}, "good");
+  add("export_joint_trajectory_ok", "export {DB} 1 --format joint-trajectory --out {OUT}/t.yaml", 0, {"t.yaml"}, "good");
   // Files a results database must be told apart from, by every reader and by the runner.
   for (const std::string v : {"truncated", "text", "empty", "foreign", "v99", "garbage"}) {
     add("query_db_" + v, "query {DB} \"SELECT 1\"", 2, {"{DBNAME}"}, v);
@@ -509,6 +511,7 @@ std::vector<Row> table() {
            {"1e9", "1e9"}, {"zero", "0"}, {"negative", "-1"}, {"nan", "nan"}, {"inf", "inf"}}) {
     add("solve_rate_" + name, solve + " --rate " + v, 2, {"--rate"});
     add("export_rate_" + name, "export {DB} 1 --csv {OUT}/t.csv --rate " + v, 2, {"--rate"}, "good");
+    add("export_seqplay_rate_" + name, "export {DB} 1 --format seqplay --out {OUT}/p --rate " + v, 2, {"--rate"}, "good");
   }
   add("solve_threads_huge", solve + " --threads 100000", 2, {"--threads"});
   add("solve_threads_negative", solve + " --threads -1", 2, {"--threads"});
@@ -682,6 +685,12 @@ std::vector<Row> table() {
   add("export_csv_under_file", "export {DB} 1 --csv {T}/regular_file/t.csv", 2, {"regular_file"}, "good");
   add("export_csv_is_directory", "export {DB} 1 --csv {OUT}", 2, {"{OUT}"}, "good");
   add("export_links_under_file", "export {DB} 1 --links {T}/regular_file/l.csv", 2, {"regular_file"}, "good");
+  add("export_seqplay_missing_folder", "export {DB} 1 --format seqplay --out {OUT}/no_such_folder/p", 2,
+      {"no_such_folder"}, "good");
+  add("export_seqplay_under_file", "export {DB} 1 --format seqplay --out {T}/regular_file/p", 2, {"regular_file"}, "good");
+  add("export_yaml_under_file", "export {DB} 1 --format joint-trajectory --out {T}/regular_file/t.yaml", 2,
+      {"regular_file"}, "good");
+  add("export_yaml_is_directory", "export {DB} 1 --format joint-trajectory --out {OUT}", 2, {"{OUT}"}, "good");
 
   // 7. --set keys are strict.
   const std::pair<const char*, const char*> keys[] = {
@@ -729,6 +738,9 @@ std::vector<Row> table() {
   add("dynamics_without_state", "dynamics --robot {P2}", 2, {"--state"});
   add("query_without_sql", "query {DB}", 2, {"sql"}, "good");
   add("export_without_output", "export {DB} 1", 2, {"--csv"}, "good");
+  add("export_unknown_format", "export {DB} 1 --format xml --out {OUT}/t", 2, {"xml"}, "good");
+  add("export_format_without_out", "export {DB} 1 --format seqplay", 2, {"--out"}, "good");
+  add("export_seqplay_to_stdout", "export {DB} 1 --format seqplay --out -", 2, {"--out -"}, "good");
   add("solve_unknown_option", solve + " --sett motion.npj=5", 2, {"--sett"});
   add("solve_set_without_equals_value", solve + " --set motion.npj 7", 2, {"motion.npj"});
   // A user's first mistakes: one file kind for another.
