@@ -146,7 +146,7 @@ void run_export(const ExportOptions& o) {
     std::string written;
     for (size_t i : file_of[k]) {
       files[i].close();
-      written += (written.empty() ? "" : ", ") + (files[i].is_stdout() ? std::string("standard output") : files[i].path());
+      written += (written.empty() ? "" : ", ") + (files[i].is_stdout() ? std::string("to standard output") : files[i].path());
     }
     char line[512];
     std::snprintf(line, sizeof line, " (%s, %zu samples at %g Hz, tf %.4f s)\n", e.name(), samples[rate].size(), rate,
