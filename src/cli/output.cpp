@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <iomanip>
 #include <sstream>
 
 #include "export/formats/formats.hpp"
