@@ -10,6 +10,15 @@
 -->
 <robot name="HRP2">
 
+  <!-- ===== materials (drawing only) ===== -->
+  <material name="trunk"><color rgba="0.72 0.74 0.78 1"/></material>
+  <material name="head"><color rgba="0.9 0.9 0.92 1"/></material>
+  <material name="bracket"><color rgba="0.35 0.35 0.4 1"/></material>
+  <material name="right_leg"><color rgba="0.8 0.36 0.3 1"/></material>
+  <material name="left_leg"><color rgba="0.3 0.5 0.82 1"/></material>
+  <material name="right_arm"><color rgba="0.88 0.6 0.3 1"/></material>
+  <material name="left_arm"><color rgba="0.35 0.7 0.55 1"/></material>
+
   <!-- ===== waist ===== -->
   <!-- waist: hip-yaw motors, pelvis frame, batteries (11 kg) -->
   <link name="BODY">
@@ -18,6 +27,11 @@
       <mass value="11"/>
       <inertia ixx="0.123933" ixy="0" ixz="0" iyy="0.106333" iyz="0" izz="0.106333"/>
     </inertial>
+    <visual>
+      <origin xyz="-0.01 0 0.12" rpy="0 0 0"/>
+      <geometry><box size="0.22 0.26 0.26"/></geometry>
+      <material name="trunk"/>
+    </visual>
   </link>
 
   <!-- ===== RLEG ===== -->
@@ -37,6 +51,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000533333" ixy="0" ixz="0" iyy="0.000533333" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.02" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.08"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- hip roll: [-35, 20] deg, 220 deg/s, ratio 240 -->
   <joint name="RLEG_JOINT1" type="revolute">
@@ -54,6 +73,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000533333" ixy="0" ixz="0" iyy="0.000533333" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.08"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- hip pitch: [-125, 42] deg, 250 deg/s, ratio 180 -->
   <joint name="RLEG_JOINT2" type="revolute">
@@ -71,6 +95,11 @@
       <mass value="3.7"/>
       <inertia ixx="0.0314808" ixy="0" ixz="0" iyy="0.0314808" iyz="0" izz="0.00746167"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.3"/></geometry>
+      <material name="right_leg"/>
+    </visual>
   </link>
   <!-- knee: [-2, 150] deg, 230 deg/s, ratio 200 -->
   <joint name="RLEG_JOINT3" type="revolute">
@@ -88,6 +117,11 @@
       <mass value="2.5"/>
       <inertia ixx="0.0208333" ixy="0" ixz="0" iyy="0.0208333" iyz="0" izz="0.00416667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.3"/></geometry>
+      <material name="right_leg"/>
+    </visual>
   </link>
   <!-- ankle pitch: [-75, 42] deg, 290 deg/s, ratio 180 -->
   <joint name="RLEG_JOINT4" type="revolute">
@@ -105,6 +139,11 @@
       <mass value="0.4"/>
       <inertia ixx="0.000326667" ixy="0" ixz="0" iyy="0.000326667" iyz="0" izz="0.000326667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.07 0.07 0.07"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- ankle roll: [-20, 35] deg, 520 deg/s, ratio 100 -->
   <joint name="RLEG_JOINT5" type="revolute">
@@ -122,6 +161,11 @@
       <mass value="1.5"/>
       <inertia ixx="0.00210312" ixy="0" ixz="0" iyy="0.0049625" iyz="0" izz="0.00616563"/>
     </inertial>
+    <visual>
+      <origin xyz="0.015 -0.0125 -0.075" rpy="0 0 0"/>
+      <geometry><box size="0.19 0.115 0.06"/></geometry>
+      <material name="right_leg"/>
+    </visual>
   </link>
 
   <!-- ===== LLEG ===== -->
@@ -141,6 +185,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000533333" ixy="0" ixz="0" iyy="0.000533333" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.02" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.08"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- hip roll: [-20, 35] deg, 220 deg/s, ratio 240 -->
   <joint name="LLEG_JOINT1" type="revolute">
@@ -158,6 +207,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000533333" ixy="0" ixz="0" iyy="0.000533333" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.08"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- hip pitch: [-125, 42] deg, 250 deg/s, ratio 180 -->
   <joint name="LLEG_JOINT2" type="revolute">
@@ -175,6 +229,11 @@
       <mass value="3.7"/>
       <inertia ixx="0.0314808" ixy="0" ixz="0" iyy="0.0314808" iyz="0" izz="0.00746167"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.3"/></geometry>
+      <material name="left_leg"/>
+    </visual>
   </link>
   <!-- knee: [-2, 150] deg, 230 deg/s, ratio 200 -->
   <joint name="LLEG_JOINT3" type="revolute">
@@ -192,6 +251,11 @@
       <mass value="2.5"/>
       <inertia ixx="0.0208333" ixy="0" ixz="0" iyy="0.0208333" iyz="0" izz="0.00416667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.3"/></geometry>
+      <material name="left_leg"/>
+    </visual>
   </link>
   <!-- ankle pitch: [-75, 42] deg, 290 deg/s, ratio 180 -->
   <joint name="LLEG_JOINT4" type="revolute">
@@ -209,6 +273,11 @@
       <mass value="0.4"/>
       <inertia ixx="0.000326667" ixy="0" ixz="0" iyy="0.000326667" iyz="0" izz="0.000326667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.07 0.07 0.07"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- ankle roll: [-35, 20] deg, 520 deg/s, ratio 100 -->
   <joint name="LLEG_JOINT5" type="revolute">
@@ -226,6 +295,11 @@
       <mass value="1.5"/>
       <inertia ixx="0.00210312" ixy="0" ixz="0" iyy="0.0049625" iyz="0" izz="0.00616563"/>
     </inertial>
+    <visual>
+      <origin xyz="0.015 0.0125 -0.075" rpy="0 0 0"/>
+      <geometry><box size="0.19 0.115 0.06"/></geometry>
+      <material name="left_leg"/>
+    </visual>
   </link>
 
   <!-- ===== CHEST ===== -->
@@ -245,6 +319,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000416667" ixy="0" ixz="0" iyy="0.000416667" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.06"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- chest pitch: [-5, 60] deg, 140 deg/s, ratio 382 -->
   <joint name="CHEST_JOINT1" type="revolute">
@@ -262,6 +341,11 @@
       <mass value="17"/>
       <inertia ixx="0.347367" ixy="0" ixz="0" iyy="0.259533" iyz="0" izz="0.279367"/>
     </inertial>
+    <visual>
+      <origin xyz="-0.03 0 0.16" rpy="0 0 0"/>
+      <geometry><box size="0.26 0.36 0.34"/></geometry>
+      <material name="trunk"/>
+    </visual>
   </link>
 
   <!-- ===== HEAD ===== -->
@@ -281,6 +365,11 @@
       <mass value="0.3"/>
       <inertia ixx="0.000125" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.000125"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.05 0.05 0.05"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- head pitch: [-30, 45] deg, 390 deg/s, ratio 100 -->
   <joint name="HEAD_JOINT1" type="revolute">
@@ -298,6 +387,11 @@
       <mass value="2.2"/>
       <inertia ixx="0.0106333" ixy="0" ixz="0" iyy="0.0106333" iyz="0" izz="0.00938667"/>
     </inertial>
+    <visual>
+      <origin xyz="0.01 0 0.1" rpy="0 0 0"/>
+      <geometry><box size="0.16 0.16 0.18"/></geometry>
+      <material name="head"/>
+    </visual>
   </link>
 
   <!-- ===== RARM ===== -->
@@ -317,6 +411,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000533333" ixy="0" ixz="0" iyy="0.000533333" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.08"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- shoulder roll: [-95, 10] deg, 140 deg/s, ratio 231 -->
   <joint name="RARM_JOINT1" type="revolute">
@@ -334,6 +433,11 @@
       <mass value="0.4"/>
       <inertia ixx="0.000326667" ixy="0" ixz="0" iyy="0.000326667" iyz="0" izz="0.000326667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.07 0.07 0.07"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- shoulder yaw: [-92, 92] deg, 240 deg/s, ratio 267 -->
   <joint name="RARM_JOINT2" type="revolute">
@@ -351,6 +455,11 @@
       <mass value="1.5"/>
       <inertia ixx="0.0086125" ixy="0" ixz="0" iyy="0.0086125" iyz="0" izz="0.0016"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
+      <material name="right_arm"/>
+    </visual>
   </link>
   <!-- elbow: [-137, 2] deg, 130 deg/s, ratio 250 -->
   <joint name="RARM_JOINT3" type="revolute">
@@ -368,6 +477,11 @@
       <mass value="1"/>
       <inertia ixx="0.00561667" ixy="0" ixz="0" iyy="0.00561667" iyz="0" izz="0.000816667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.25"/></geometry>
+      <material name="right_arm"/>
+    </visual>
   </link>
   <!-- wrist yaw: [-92, 92] deg, 270 deg/s, ratio 145 -->
   <joint name="RARM_JOINT4" type="revolute">
@@ -385,6 +499,11 @@
       <mass value="0.3"/>
       <inertia ixx="0.000125" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.000125"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.05 0.05 0.05"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- wrist pitch: [-92, 92] deg, 180 deg/s, ratio 350 -->
   <joint name="RARM_JOINT5" type="revolute">
@@ -402,6 +521,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000520833" ixy="0" ixz="0" iyy="0.000754167" iyz="0" izz="0.000441667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.05 0.1"/></geometry>
+      <material name="right_arm"/>
+    </visual>
   </link>
   <!-- gripper: [-57, 57] deg, 330 deg/s, ratio 200 -->
   <joint name="RARM_JOINT6" type="revolute">
@@ -419,6 +543,11 @@
       <mass value="0.2"/>
       <inertia ixx="0.000133333" ixy="0" ixz="0" iyy="0.000121667" iyz="0" izz="4.16667e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.04" rpy="0 0 0"/>
+      <geometry><box size="0.03 0.04 0.08"/></geometry>
+      <material name="right_arm"/>
+    </visual>
   </link>
 
   <!-- ===== LARM ===== -->
@@ -438,6 +567,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000533333" ixy="0" ixz="0" iyy="0.000533333" iyz="0" izz="0.000533333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.08"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- shoulder roll: [-10, 95] deg, 140 deg/s, ratio 231 -->
   <joint name="LARM_JOINT1" type="revolute">
@@ -455,6 +589,11 @@
       <mass value="0.4"/>
       <inertia ixx="0.000326667" ixy="0" ixz="0" iyy="0.000326667" iyz="0" izz="0.000326667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.07 0.07 0.07"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- shoulder yaw: [-92, 92] deg, 240 deg/s, ratio 267 -->
   <joint name="LARM_JOINT2" type="revolute">
@@ -472,6 +611,11 @@
       <mass value="1.5"/>
       <inertia ixx="0.0086125" ixy="0" ixz="0" iyy="0.0086125" iyz="0" izz="0.0016"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
+      <material name="left_arm"/>
+    </visual>
   </link>
   <!-- elbow: [-137, 2] deg, 130 deg/s, ratio 250 -->
   <joint name="LARM_JOINT3" type="revolute">
@@ -489,6 +633,11 @@
       <mass value="1"/>
       <inertia ixx="0.00561667" ixy="0" ixz="0" iyy="0.00561667" iyz="0" izz="0.000816667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.25"/></geometry>
+      <material name="left_arm"/>
+    </visual>
   </link>
   <!-- wrist yaw: [-92, 92] deg, 270 deg/s, ratio 145 -->
   <joint name="LARM_JOINT4" type="revolute">
@@ -506,6 +655,11 @@
       <mass value="0.3"/>
       <inertia ixx="0.000125" ixy="0" ixz="0" iyy="0.000125" iyz="0" izz="0.000125"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.05 0.05 0.05"/></geometry>
+      <material name="bracket"/>
+    </visual>
   </link>
   <!-- wrist pitch: [-92, 92] deg, 180 deg/s, ratio 350 -->
   <joint name="LARM_JOINT5" type="revolute">
@@ -523,6 +677,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000520833" ixy="0" ixz="0" iyy="0.000754167" iyz="0" izz="0.000441667"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.05 0.1"/></geometry>
+      <material name="left_arm"/>
+    </visual>
   </link>
   <!-- gripper: [-57, 57] deg, 330 deg/s, ratio 200 -->
   <joint name="LARM_JOINT6" type="revolute">
@@ -540,5 +699,10 @@
       <mass value="0.2"/>
       <inertia ixx="0.000133333" ixy="0" ixz="0" iyy="0.000121667" iyz="0" izz="4.16667e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.04" rpy="0 0 0"/>
+      <geometry><box size="0.03 0.04 0.08"/></geometry>
+      <material name="left_arm"/>
+    </visual>
   </link>
 </robot>

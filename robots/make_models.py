@@ -48,23 +48,34 @@ class Urdf:
         self.comment = comment
         self.items = []  # (kind, text)
 
-    def link(self, name, mass=None, com=(0, 0, 0), I=None, note=None, irpy=(0, 0, 0)):
+    def link(self, name, mass=None, com=(0, 0, 0), I=None, note=None, irpy=(0, 0, 0), visuals=()):
+        """visuals: (geometry element, origin xyz, material name) each, drawing only (no dynamics)."""
         lines = []
         if note:
             lines.append("  <!-- %s -->" % note)
-        if mass is None:
+        if mass is None and not visuals:
             lines.append('  <link name="%s"/>' % name)
         else:
-            I = np.asarray(I, dtype=float)
             lines.append('  <link name="%s">' % name)
-            lines.append("    <inertial>")
-            lines.append('      <origin xyz="%s" rpy="%s"/>' % (vec(com), vec(irpy)))
-            lines.append('      <mass value="%s"/>' % fmt(mass))
-            lines.append('      <inertia ixx="%s" ixy="%s" ixz="%s" iyy="%s" iyz="%s" izz="%s"/>'
-                         % tuple(fmt(x) for x in (I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2])))
-            lines.append("    </inertial>")
+            if mass is not None:
+                I = np.asarray(I, dtype=float)
+                lines.append("    <inertial>")
+                lines.append('      <origin xyz="%s" rpy="%s"/>' % (vec(com), vec(irpy)))
+                lines.append('      <mass value="%s"/>' % fmt(mass))
+                lines.append('      <inertia ixx="%s" ixy="%s" ixz="%s" iyy="%s" iyz="%s" izz="%s"/>'
+                             % tuple(fmt(x) for x in (I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2])))
+                lines.append("    </inertial>")
+            for geometry, xyz, material in visuals:
+                lines.append("    <visual>")
+                lines.append('      <origin xyz="%s" rpy="0 0 0"/>' % vec(xyz))
+                lines.append("      <geometry>%s</geometry>" % geometry)
+                lines.append('      <material name="%s"/>' % material)
+                lines.append("    </visual>")
             lines.append("  </link>")
         self.items.append("\n".join(lines))
+
+    def material(self, name, rgba):
+        self.items.append('  <material name="%s"><color rgba="%s"/></material>' % (name, vec(rgba)))
 
     def joint(self, name, parent, child, xyz, axis=None, rpy=(0, 0, 0), lower=None, upper=None,
               velocity=None, effort=None, friction=0.0, damping=0.0, jtype="revolute", note=None):
@@ -204,6 +215,29 @@ LINKS = {
 }
 
 
+# Visuals (drawing only, robots/README.md "Visuals"): the trunk, head, brackets, feet and hands are
+# their inertia boxes (LINKS) at their COM, so a foot's box bottom is its sole plane and its
+# outline the contact sole of studies/kick.toml; thigh, shank, upper arm and forearm are cylinders
+# from their joint to the next one with the radius of their collision capsule. Colours per limb.
+MATERIALS = [("trunk", (0.72, 0.74, 0.78, 1)), ("head", (0.9, 0.9, 0.92, 1)), ("bracket", (0.35, 0.35, 0.4, 1)),
+             ("right_leg", (0.8, 0.36, 0.3, 1)), ("left_leg", (0.3, 0.5, 0.82, 1)),
+             ("right_arm", (0.88, 0.6, 0.3, 1)), ("left_arm", (0.35, 0.7, 0.55, 1))]
+LIMB_CYLINDERS = {"LEG_LINK2": THIGH, "LEG_LINK3": SHANK, "ARM_LINK2": UPPER_ARM, "ARM_LINK3": FOREARM}
+BRACKETS = {"CHEST_LINK0", "HEAD_LINK0", "LEG_LINK0", "LEG_LINK1", "LEG_LINK4", "ARM_LINK0", "ARM_LINK1",
+            "ARM_LINK4"}
+
+
+def link_visuals(key, side, limb):
+    """The visuals of LINKS[key] on `side` (+1 left, -1 right), in material `limb` (brackets grey)."""
+    _, com, size, _ = LINKS[key]
+    material = "bracket" if key in BRACKETS else limb
+    if key in LIMB_CYLINDERS:
+        length = LIMB_CYLINDERS[key]
+        return [('<cylinder radius="%s" length="%s"/>' % (fmt(size[0] / 2.0), fmt(length)), (0, 0, -length / 2.0),
+                 material)]
+    return [('<box size="%s"/>' % vec(size), (com[0], com[1] * side, com[2]), material)]
+
+
 def mirror(lim):
     return (-lim[1], -lim[0])
 
@@ -228,10 +262,10 @@ def hrp2():
   friction = dry ud (estimate).  Actuator data: hrp2.actuators.toml.""")
     acts = []
 
-    def add_link(name, key, side):
+    def add_link(name, key, side, limb):
         m, com, size, note = LINKS[key]
         com = (com[0], com[1] * side, com[2])
-        u.link(name, m, com, box_inertia(m, *size), note + " (%.3g kg)" % m)
+        u.link(name, m, com, box_inertia(m, *size), note + " (%.3g kg)" % m, visuals=link_visuals(key, side, limb))
 
     def add_joint(jname, parent, child, xyz, spec, side, motor):
         label, axis, lim, mirrored, vel, ratio = spec
@@ -244,9 +278,11 @@ def hrp2():
         acts.append((jname, a, "%s, %s motor class" % (label, motor) +
                      (", published torque limit" if jname in PUBLISHED_TORQUE else "")))
 
+    u.section("materials (drawing only)")
+    for name, rgba in MATERIALS:
+        u.material(name, rgba)
     u.section("waist")
-    m, com, size, note = LINKS["BODY"]
-    u.link("BODY", m, com, box_inertia(m, *size), note + " (%.3g kg)" % m)
+    add_link("BODY", "BODY", 1, "trunk")
 
     for prefix, side in (("RLEG", -1), ("LLEG", 1)):
         u.section(prefix)
@@ -255,19 +291,19 @@ def hrp2():
             parent = "BODY" if i == 0 else "%s_LINK%d" % (prefix, i - 1)
             add_joint("%s_JOINT%d" % (prefix, i), parent, "%s_LINK%d" % (prefix, i), offs[i], LEG[i], side,
                       LEG_MOTOR[i])
-            add_link("%s_LINK%d" % (prefix, i), "LEG_LINK%d" % i, side)
+            add_link("%s_LINK%d" % (prefix, i), "LEG_LINK%d" % i, side, ("left" if side > 0 else "right") + "_leg")
 
     u.section("CHEST")
     add_joint("CHEST_JOINT0", "BODY", "CHEST_LINK0", WAIST_TO_CHEST, CHEST[0], 1, CHEST_MOTOR[0])
-    add_link("CHEST_LINK0", "CHEST_LINK0", 1)
+    add_link("CHEST_LINK0", "CHEST_LINK0", 1, "trunk")
     add_joint("CHEST_JOINT1", "CHEST_LINK0", "CHEST_LINK1", (0, 0, 0), CHEST[1], 1, CHEST_MOTOR[1])
-    add_link("CHEST_LINK1", "CHEST_LINK1", 1)
+    add_link("CHEST_LINK1", "CHEST_LINK1", 1, "trunk")
 
     u.section("HEAD")
     add_joint("HEAD_JOINT0", "CHEST_LINK1", "HEAD_LINK0", CHEST_TO_HEAD, HEAD[0], 1, HEAD_MOTOR[0])
-    add_link("HEAD_LINK0", "HEAD_LINK0", 1)
+    add_link("HEAD_LINK0", "HEAD_LINK0", 1, "head")
     add_joint("HEAD_JOINT1", "HEAD_LINK0", "HEAD_LINK1", (0, 0, 0), HEAD[1], 1, HEAD_MOTOR[1])
-    add_link("HEAD_LINK1", "HEAD_LINK1", 1)
+    add_link("HEAD_LINK1", "HEAD_LINK1", 1, "head")
 
     for prefix, side in (("RARM", -1), ("LARM", 1)):
         u.section(prefix)
@@ -277,7 +313,7 @@ def hrp2():
             parent = "CHEST_LINK1" if i == 0 else "%s_LINK%d" % (prefix, i - 1)
             add_joint("%s_JOINT%d" % (prefix, i), parent, "%s_LINK%d" % (prefix, i), offs[i], ARM[i], side,
                       ARM_MOTOR[i])
-            add_link("%s_LINK%d" % (prefix, i), "ARM_LINK%d" % i, side)
+            add_link("%s_LINK%d" % (prefix, i), "ARM_LINK%d" % i, side, ("left" if side > 0 else "right") + "_arm")
 
     u.write(os.path.join(HERE, "hrp2.urdf"))
     order = ["RLEG", "LLEG", "CHEST", "HEAD", "RARM", "LARM"]
