@@ -30,12 +30,26 @@ struct Actuator {
   double kem() const { return torque_constant * gear_ratio; }
 };
 
+/// A URDF <visual> of a link: drawing only, never part of the dynamics. Shapes as URDF defines
+/// them in the visual frame: a box centred, a cylinder along z centred, a sphere at the origin.
+struct Visual {
+  enum class Shape { kBox, kCylinder, kSphere, kMesh };
+  Shape shape = Shape::kBox;
+  Pose X_link_visual;                       // the <visual><origin> in the link frame
+  Vector3 size = Vector3::Zero();           // box edges x, y, z, m
+  double radius = 0.0, length = 0.0;        // cylinder, sphere (radius only), m
+  std::string mesh;                         // mesh filename as the URDF gives it
+  Vector3 scale = Vector3::Ones();          // mesh scale
+  std::optional<Eigen::Vector4d> rgba;      // the material's colour, when it has one
+};
+
 /// A URDF link's frame, rigidly attached to a model body (fixed joints are merged).
 struct LinkFrame {
   std::string name;
   int body = -1;              // −1 = root body
   Pose X_body_link;           // pose of the link frame in the body frame
   std::string urdf_parent;    // the link's parent in the URDF tree ("" for the URDF root)
+  std::vector<Visual> visuals;  // the link's own <visual>s, in file order (kept per URDF link when merged)
 };
 
 struct Model {

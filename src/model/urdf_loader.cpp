@@ -95,6 +95,58 @@ Inertia link_inertia(const std::string& file, const urdf::Link& link) {
   return out;
 }
 
+/// The <visual>s of a URDF link in its frame. urdf_check has bounded every number; a material given
+/// by name only is the robot-level <material> of that name.
+std::vector<Visual> link_visuals(const std::string& file, const urdf::ModelInterface& urdf_model, const urdf::Link& link) {
+  std::vector<Visual> out;
+  std::vector<urdf::VisualSharedPtr> all = link.visual_array;
+  if (all.empty() && link.visual) all.push_back(link.visual);
+  for (const auto& v : all) {
+    if (!v || !v->geometry) continue;
+    if (!finite_pose(v->origin))
+      throw InputError(file, 0, "", "link '" + link.name + "': <visual><origin> has a non-finite value");
+    Visual vis;
+    vis.X_link_visual = to_pose(v->origin);
+    switch (v->geometry->type) {
+      case urdf::Geometry::BOX: {
+        const auto& b = static_cast<const urdf::Box&>(*v->geometry);
+        vis.shape = Visual::Shape::kBox;
+        vis.size = Vector3(b.dim.x, b.dim.y, b.dim.z);
+        break;
+      }
+      case urdf::Geometry::CYLINDER: {
+        const auto& c = static_cast<const urdf::Cylinder&>(*v->geometry);
+        vis.shape = Visual::Shape::kCylinder;
+        vis.radius = c.radius;
+        vis.length = c.length;
+        break;
+      }
+      case urdf::Geometry::SPHERE:
+        vis.shape = Visual::Shape::kSphere;
+        vis.radius = static_cast<const urdf::Sphere&>(*v->geometry).radius;
+        break;
+      case urdf::Geometry::MESH: {
+        const auto& m = static_cast<const urdf::Mesh&>(*v->geometry);
+        vis.shape = Visual::Shape::kMesh;
+        vis.mesh = m.filename;
+        vis.scale = Vector3(m.scale.x, m.scale.y, m.scale.z);
+        break;
+      }
+    }
+    urdf::MaterialSharedPtr mat = v->material;
+    if (!mat && !v->material_name.empty()) mat = urdf_model.getMaterial(v->material_name);
+    // A texture-only material has urdfdom's default colour (0, 0, 0, 1), which is no colour given.
+    if (mat && !(mat->color.r == 0 && mat->color.g == 0 && mat->color.b == 0 && mat->color.a == 1 &&
+                 !mat->texture_filename.empty()))
+      vis.rgba = Eigen::Vector4d(mat->color.r, mat->color.g, mat->color.b, mat->color.a);
+    if (!vis.size.allFinite() || !std::isfinite(vis.radius) || !std::isfinite(vis.length) || !vis.scale.allFinite() ||
+        (vis.rgba && !vis.rgba->allFinite()))
+      throw InputError(file, 0, "", "link '" + link.name + "': <visual> has a non-finite value");
+    out.push_back(std::move(vis));
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string default_actuators_path(const std::string& urdf_path) {
@@ -365,6 +417,7 @@ Model load_model(const std::string& urdf_path, const std::optional<std::string>&
     f.body = body_of[rep];
     f.X_body_link = X_body_rep[rep] * X_rep_link[link];
     if (const auto parent = urdf_model->getLink(link)->getParent()) f.urdf_parent = parent->name;
+    f.visuals = link_visuals(file, *urdf_model, *urdf_model->getLink(link));
     model.link_by_name[link] = static_cast<int>(model.links.size());
     model.links.push_back(f);
   }
