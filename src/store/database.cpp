@@ -1055,10 +1055,31 @@ StoredCase Database::find_case(const std::string& key) {
   }
   StoredCase c;
   {
-    Statement st(db_, "SELECT id, hash, grid, status, case_toml FROM cases WHERE id = ?1", path_);
+    Statement st(db_, "SELECT id, hash, grid, status, case_toml, fields FROM cases WHERE id = ?1", path_);
     st.bind(1, ids.front());
     if (!st.step()) throw std::logic_error(path_ + ": case vanished during find_case");
     c.id = st.integer(0), c.hash = st.text(1), c.grid = st.text(2), c.status = st.text(3), c.case_toml = st.text(4);
+    c.fields = st.text(5);
+  }
+  {
+    Statement st(db_,
+                 "SELECT s.name FROM study_cases sc JOIN studies s ON s.id = sc.study_id WHERE sc.case_id = ?1 "
+                 "ORDER BY s.id LIMIT 1",
+                 path_);
+    st.bind(1, c.id);
+    if (st.step()) c.study = st.text(0);
+  }
+  {
+    Statement st(db_, "SELECT ipopt_status, iterations, energy, objective, tf FROM results WHERE case_id = ?1", path_);
+    st.bind(1, c.id);
+    if (st.step()) {
+      StoredCase::Result r;
+      r.ipopt_status = st.text(0);
+      r.iterations = static_cast<int>(st.integer(1));
+      auto real_or_null = [&](int col) { return st.is_null(col) ? std::nullopt : std::optional<double>(st.real(col)); };
+      r.energy = real_or_null(2), r.objective = real_or_null(3), r.tf = real_or_null(4);
+      c.result = r;
+    }
   }
   Statement st(db_, "SELECT joints, npj, tf, x FROM trajectories WHERE case_id = ?1", path_);
   st.bind(1, c.id);
@@ -1083,6 +1104,24 @@ StoredCase Database::find_case(const std::string& key) {
   while (sens.step())
     c.sensitivities.push_back({sens.text(0), sens.real(1), sens.text(2), sens.integer(3) != 0, sens.text(4)});
   return c;
+}
+
+std::vector<solver::IterationLog> Database::iteration_log(int64_t case_id) {
+  Statement st(db_,
+               "SELECT iter, restoration, objective, inf_pr, inf_du, mu, alpha_pr, wall FROM iterations "
+               "WHERE case_id = ?1 ORDER BY rowid",
+               path_);
+  st.bind(1, case_id);
+  std::vector<solver::IterationLog> log;
+  while (st.step()) {
+    solver::IterationLog it;
+    it.iter = static_cast<int>(st.integer(0));
+    it.restoration = st.integer(1) != 0;
+    it.objective = st.real(2), it.inf_pr = st.real(3), it.inf_du = st.real(4), it.mu = st.real(5);
+    it.alpha_pr = st.real(6), it.wall = st.real(7);
+    log.push_back(it);
+  }
+  return log;
 }
 
 void Database::add_swept_columns(const std::vector<std::string>& fields, const std::string& origin) {

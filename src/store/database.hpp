@@ -65,10 +65,19 @@ struct StudySummary {
   Stats iterations, time_total;                    // -, s; done cases
 };
 
-/// A stored case as `motopt export` and `motopt show DB CASE` need it.
+/// A stored case as `motopt export`, `motopt view` and `motopt show DB CASE` need it.
 struct StoredCase {
   int64_t id = 0;
   std::string hash, grid, status, case_toml;
+  std::string fields;  // cases.fields: JSON object, swept dotted path → value
+  std::string study;   // name of the first study run that registered it ("" when none)
+  /// Its results row, for a done case.
+  struct Result {
+    std::string ipopt_status;
+    int iterations = 0;
+    std::optional<double> energy, objective, tf;  // J, criterion units, s; nullopt when NULL
+  };
+  std::optional<Result> result;
   /// The optimal trajectory, for a done case.
   struct Trajectory {
     std::vector<std::string> joints;  // model order when it was solved
@@ -150,6 +159,9 @@ class Database {
   /// A case by id (decimal) or by a unique prefix of its hash (≥ 6 hex digits). Throws InputError
   /// when no case or several cases match.
   StoredCase find_case(const std::string& id_or_hash_prefix);
+  /// The Ipopt iteration log of a case's result (table iterations), in iteration order; empty
+  /// without a result. NULL values read as NaN.
+  std::vector<solver::IterationLog> iteration_log(int64_t case_id);
 
   // For src/store/merge.cpp, which copies rows between databases in its own transactions.
   /// The SQLite connection.
