@@ -108,6 +108,8 @@ class MotionProblem {
   const Case& problem_case() const { return c_; }
   const Criterion& criterion() const { return *criterion_; }
   const std::vector<InstantState>& instants() const { return instants_; }
+  /// Indices into instants() of the N + 1 constraint instants s = k/N, k = 0 … N.
+  const std::vector<int>& constraint_instants() const { return constraint_instant_; }
 
  private:
   using Row = problem::Row;
