@@ -82,7 +82,7 @@ inline Model random_tree(unsigned seed, int nq) {
   const double inf = std::numeric_limits<double>::infinity();
   m.q_min.resize(nq), m.q_max.resize(nq), m.qd_max.setConstant(nq, inf), m.effort.setConstant(nq, inf);
   m.ud.setZero(nq), m.uv.setZero(nq);
-  m.links.push_back({"root", -1, Pose::identity(), ""});
+  m.links.push_back({"root", -1, Pose::identity(), "", {}});
   for (int k = 0; k < nq; ++k) {
     m.joint_names.push_back("j" + std::to_string(k));
     m.urdf_joint_order.push_back(k);
@@ -100,7 +100,8 @@ inline Model random_tree(unsigned seed, int nq) {
       m.q_min[k] = -inf, m.q_max[k] = inf;
     }
     const int body_parent = m.parent[k];
-    m.links.push_back({"l" + std::to_string(k), k, pose(), body_parent < 0 ? "root" : "l" + std::to_string(body_parent)});
+    m.links.push_back(
+        {"l" + std::to_string(k), k, pose(), body_parent < 0 ? "root" : "l" + std::to_string(body_parent), {}});
   }
   for (int i = 0; i < static_cast<int>(m.links.size()); ++i) m.link_by_name[m.links[i].name] = i;
   for (int k = 0; k < nq; ++k) m.joint_by_name[m.joint_names[k]] = k;
