@@ -46,7 +46,41 @@ endif()
 file(GLOB MOTOPT_LIB_SOURCES CONFIGURE_DEPENDS
      src/model/*.cpp src/dynamics/*.cpp src/trajectory/*.cpp src/problem/*.cpp
      src/problem/constraints/*.cpp src/problem/criteria/*.cpp
-     src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/study/executors/*.cpp src/store/*.cpp)
+     src/solver/*.cpp src/study/*.cpp src/study/designs/*.cpp src/study/executors/*.cpp src/store/*.cpp
+     src/viewer/*.cpp)
+
+# The page of `motopt view` (src/viewer): src/viewer/web bundled by esbuild (node, and the npm
+# packages `npm ci` installs in src/viewer/web/node_modules), its text compiled into motopt. Without
+# them motopt builds the same and `motopt view` says how to get the page. The glob makes a build
+# after `npm ci` configure again.
+set(MOTOPT_VIEWER_WEB ${CMAKE_SOURCE_DIR}/src/viewer/web)
+file(GLOB MOTOPT_VIEWER_MODULES CONFIGURE_DEPENDS ${MOTOPT_VIEWER_WEB}/node_modules/.package-lock.json)
+find_program(NODE_EXECUTABLE NAMES node nodejs)
+if(MOTOPT_VIEWER_MODULES AND NODE_EXECUTABLE AND EXISTS ${MOTOPT_VIEWER_WEB}/build.mjs)
+  set(MOTOPT_VIEWER_OUT ${CMAKE_BINARY_DIR}/viewer)
+  file(GLOB_RECURSE MOTOPT_VIEWER_WEB_SOURCES CONFIGURE_DEPENDS ${MOTOPT_VIEWER_WEB}/src/*)
+  add_custom_command(
+    OUTPUT ${MOTOPT_VIEWER_OUT}/viewer.js ${MOTOPT_VIEWER_OUT}/viewer.css
+    COMMAND ${NODE_EXECUTABLE} ${MOTOPT_VIEWER_WEB}/build.mjs ${MOTOPT_VIEWER_OUT}
+    DEPENDS ${MOTOPT_VIEWER_WEB}/build.mjs ${MOTOPT_VIEWER_WEB}/package-lock.json ${MOTOPT_VIEWER_WEB_SOURCES}
+    WORKING_DIRECTORY ${MOTOPT_VIEWER_WEB}
+    COMMENT "viewer: bundling src/viewer/web (esbuild)")
+  add_custom_command(
+    OUTPUT ${CMAKE_BINARY_DIR}/generated/viewer_bundle.cpp
+    COMMAND ${CMAKE_COMMAND} -DJS=${MOTOPT_VIEWER_OUT}/viewer.js -DCSS=${MOTOPT_VIEWER_OUT}/viewer.css
+            -DOUT=${CMAKE_BINARY_DIR}/generated/viewer_bundle.cpp -P ${CMAKE_SOURCE_DIR}/src/viewer/embed_bundle.cmake
+    DEPENDS ${MOTOPT_VIEWER_OUT}/viewer.js ${MOTOPT_VIEWER_OUT}/viewer.css ${CMAKE_SOURCE_DIR}/src/viewer/embed_bundle.cmake
+    COMMENT "viewer: embedding viewer.js and viewer.css")
+  list(REMOVE_ITEM MOTOPT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/viewer/bundle_unavailable.cpp)
+  list(APPEND MOTOPT_LIB_SOURCES ${CMAKE_BINARY_DIR}/generated/viewer_bundle.cpp)
+  # Only this file differs with and without the page (viewer::have_bundle() says which at run
+  # time), so `npm ci` recompiles nothing else.
+  set_source_files_properties(${CMAKE_BINARY_DIR}/generated/viewer_bundle.cpp PROPERTIES COMPILE_DEFINITIONS MOTOPT_HAVE_VIEWER=1)
+  message(STATUS "motopt: the viewer's page, bundled with ${NODE_EXECUTABLE}")
+else()
+  message(STATUS "motopt: no src/viewer/web/node_modules or no node: built without the viewer's page "
+                 "(motopt view says so; ./setup.sh deps runs npm ci)")
+endif()
 if(MPI_C_FOUND)
   list(REMOVE_ITEM MOTOPT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/study/executors/mpi_unavailable.cpp)
 else()
