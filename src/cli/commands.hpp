@@ -23,6 +23,7 @@ void add_worker_command(CLI::App& app);
 void add_query_command(CLI::App& app);
 void add_show_command(CLI::App& app);
 void add_export_command(CLI::App& app);
+void add_view_command(CLI::App& app);
 void add_merge_command(CLI::App& app);
 void add_keys_command(CLI::App& app);
 

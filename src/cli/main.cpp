@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   motopt::cli::add_query_command(app);
   motopt::cli::add_show_command(app);
   motopt::cli::add_export_command(app);
+  motopt::cli::add_view_command(app);
   motopt::cli::add_merge_command(app);
   motopt::cli::add_keys_command(app);
   int code = 0;
