@@ -2,7 +2,7 @@
 # motopt quick start (Debian 12, as root).
 #   ./setup.sh run    install missing Debian packages, build, run the main job (the HRP-2 kick)
 #   ./setup.sh test   install missing Debian packages, build, run the tests (what .ci/run calls)
-#   ./setup.sh deps   only install missing packages
+#   ./setup.sh deps   only install missing packages (Debian's, and src/viewer/web's npm packages)
 set -euo pipefail
 cd "$(dirname "$0")"
 mode=${1:-run}
@@ -25,12 +25,30 @@ install_missing() {
   fi
 }
 
+# The page of `motopt view`: the npm packages of src/viewer/web (three.js, uPlot, esbuild), pinned
+# by its package-lock.json, installed by `npm ci` when missing or older than the lock file. npm from
+# Debian when there is none. Without them (no network) motopt builds without the page.
+viewer_packages() {
+  local web=src/viewer/web
+  [ -f "$web/package-lock.json" ] || return 0
+  [ "$web/node_modules/.package-lock.json" -nt "$web/package-lock.json" ] && return 0
+  if ! command -v npm >/dev/null; then
+    if [ "$(id -u)" != 0 ]; then echo "setup: no npm: run as root to install it (motopt view needs it)" >&2; return 0; fi
+    echo "setup: installing npm" >&2
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends npm
+  fi
+  (cd "$web" && npm ci --no-audit --no-fund) ||
+    echo "setup: npm ci in $web failed: motopt builds without the page of motopt view" >&2
+}
+
 build() {
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
   cmake --build build -j"$(nproc)"
 }
 
 install_missing
+viewer_packages
 case "$mode" in
   deps) ;;
   run)  build; ./build/motopt run studies/kick.toml ;;
