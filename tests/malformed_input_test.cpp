@@ -919,6 +919,7 @@ TEST(MalformedInputEveryCommand, ExitsWithADocumentedStatus) {
     commands.push_back("query " + shell_quote(p) + " \"SELECT * FROM cases\"");
     commands.push_back("show " + shell_quote(p));
     commands.push_back("export " + shell_quote(p) + " 1 --csv " + fresh(".csv") + " --links " + fresh(".csv"));
+    commands.push_back("view " + shell_quote(p) + " 1 --out " + fresh(".html"));
     commands.push_back("merge " + fresh(".sqlite") + " " + shell_quote(p));
   };
 
