@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 #include <tinyxml2.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -313,20 +314,36 @@ TEST(ViewTest, CopIsTheBaseWrenchsInsideTheSoleAndTheExportedCsvs) {
     EXPECT_GE(py, -0.07 - 1e-4);
     EXPECT_LE(py, 0.045 + 1e-4);
   }
-  // The same CoP as `motopt export --csv` at the same rate (its last two columns).
+  // The same CoP and power as `motopt export --csv` at the same rate (columns found by their header).
   const std::string csv = (v.dir / "kick.csv").string();
   const RunResult r = run_motopt("export " + v.db + " " + std::to_string(v.kick_id) + " --csv " + csv + " --rate 60");
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto split = [](const std::string& line) {
+    std::vector<std::string> cells;
+    std::istringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
   std::istringstream in(slurp(csv));
   std::string line;
   std::getline(in, line);
+  const std::vector<std::string> header = split(line);
+  const auto column = [&header](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<size_t>(it - header.begin());
+  };
+  const size_t t_col = column("t [s]"), cop_x = column("cop_x [m]"), cop_y = column("cop_y [m]"),
+               power = column("power [W]");
   size_t i = 0;
   for (; std::getline(in, line); ++i) {
-    const size_t b = line.rfind(','), a = line.rfind(',', b - 1);
+    const std::vector<std::string> cells = split(line);
     ASSERT_LT(i, n);
-    EXPECT_NEAR(std::stod(line.substr(a + 1, b - a - 1)), c["series"]["cop"][i][0].get<double>(), 1e-7);
-    EXPECT_NEAR(std::stod(line.substr(b + 1)), c["series"]["cop"][i][1].get<double>(), 1e-7);
-    EXPECT_NEAR(std::stod(line.substr(0, line.find(','))), c["frames"]["t"][i].get<double>(), 1e-9);
+    ASSERT_EQ(cells.size(), header.size());
+    EXPECT_NEAR(std::stod(cells[cop_x]), c["series"]["cop"][i][0].get<double>(), 1e-7);
+    EXPECT_NEAR(std::stod(cells[cop_y]), c["series"]["cop"][i][1].get<double>(), 1e-7);
+    EXPECT_NEAR(std::stod(cells[power]), c["series"]["power"][i].get<double>(), 1e-6 * (1.0 + std::abs(std::stod(cells[power]))));
+    EXPECT_NEAR(std::stod(cells[t_col]), c["frames"]["t"][i].get<double>(), 1e-9);
   }
   EXPECT_EQ(i, n);
 }
