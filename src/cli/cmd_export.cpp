@@ -16,9 +16,8 @@
 #include "export/exporter.hpp"
 #include "model/errors.hpp"
 #include "problem/motion_problem.hpp"
-#include "solver/solve.hpp"
 #include "store/database.hpp"
-#include "study/study.hpp"
+#include "study/stored_case.hpp"
 
 namespace motopt::cli {
 namespace {
@@ -99,17 +98,12 @@ void run_export(const ExportOptions& o) {
   const std::vector<Target> targets = targets_of(o);
   store::Database db = store::Database::open(o.db, store::Access::kReadOnly);
   const store::StoredCase sc = db.find_case(o.case_key);
-  const std::string name = o.db + ": case " + std::to_string(sc.id) + " (" + sc.hash.substr(0, 12) + ")";
-  if (!sc.trajectory) throw InputError(name + " is " + sc.status + ": it has no stored trajectory");
-  const problem::Case c = study::parse_case_text(sc.case_toml, name);
-  const Model model = solver::load_case_model(c);
-  if (model.joint_names != sc.trajectory->joints)
-    throw InputError(name + ": the joints of " + c.urdf + " differ from those the case was solved with");
-  problem::MotionProblem problem(c, model);
-  if (static_cast<int>(sc.trajectory->x.size()) != problem.num_variables())
-    throw InputError(name + ": " + std::to_string(sc.trajectory->x.size()) + " stored variables, the case has " +
-                     std::to_string(problem.num_variables()));
-  const double* x = sc.trajectory->x.data();
+  const study::RebuiltCase rc = study::rebuild_stored_case(o.db, sc);
+  const std::string& name = rc.name;
+  const problem::Case& c = *rc.c;
+  const Model& model = *rc.model;
+  const problem::MotionProblem& problem = *rc.problem;
+  const double* x = rc.x.data();
 
   std::map<std::string, std::string> seen;  // file (as an absolute path) → the option naming it
   for (const Target& t : targets)
