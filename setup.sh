@@ -2,7 +2,7 @@
 # motopt quick start (Debian 12, as root).
 #   ./setup.sh run    install missing Debian packages, build, run the main job (the HRP-2 kick)
 #   ./setup.sh test   install missing Debian packages, build, run the tests (what .ci/run calls)
-#   ./setup.sh deps   only install missing packages (Debian's, and src/viewer/web's npm packages)
+#   ./setup.sh deps   only install missing packages (Debian's, Chromium for the tests, and src/viewer/web's npm packages)
 set -euo pipefail
 cd "$(dirname "$0")"
 mode=${1:-run}
@@ -11,10 +11,12 @@ PKGS=(build-essential cmake pkg-config git libeigen3-dev coinor-libipopt-dev lib
       libsqlite3-dev sqlite3 libcli11-dev nlohmann-json3-dev libxxhash-dev libtomlplusplus-dev libopenblas0-serial
       libboost-dev libyaml-cpp-dev liborocos-kdl-dev libkdl-parser-dev libgtest-dev libbenchmark-dev
       openmpi-bin libopenmpi-dev python3-matplotlib python3-numpy python3-pandas bc)
+# Only for the tests: the page of `motopt view` is checked in headless Chromium.
+TEST_PKGS=(chromium)
 
 install_missing() {
   local missing=()
-  for p in "${PKGS[@]}"; do
+  for p in "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   if ((${#missing[@]})); then
@@ -38,8 +40,10 @@ viewer_packages() {
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends npm
   fi
-  (cd "$web" && npm ci --no-audit --no-fund) ||
+  if ! (cd "$web" && npm ci --no-audit --no-fund); then
     echo "setup: npm ci in $web failed: motopt builds without the page of motopt view" >&2
+    [ "$mode" != test ] || exit 1   # the tests check the page
+  fi
 }
 
 build() {
@@ -47,7 +51,8 @@ build() {
   cmake --build build -j"$(nproc)"
 }
 
-install_missing
+install_missing "${PKGS[@]}"
+[ "$mode" != test ] && [ "$mode" != deps ] || install_missing "${TEST_PKGS[@]}"
 viewer_packages
 case "$mode" in
   deps) ;;

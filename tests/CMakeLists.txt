@@ -27,3 +27,9 @@ add_test(NAME analysis.test_gsa COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/ana
 add_test(NAME analysis.test_plots COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/analysis/test_plots.py --motopt $<TARGET_FILE:motopt>
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(analysis.test_plots PROPERTIES TIMEOUT 600)
+
+# The page of `motopt view` in headless Chromium (Debian's chromium, driven by playwright-core from
+# src/viewer/web): offline, no console errors, the robot drawn and its free foot moving.
+add_test(NAME viewer.check_page COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer/run_check_page.sh $<TARGET_FILE:motopt>
+         ${CMAKE_CURRENT_BINARY_DIR}/viewer_check_page)
+set_tests_properties(viewer.check_page PROPERTIES TIMEOUT 300)
