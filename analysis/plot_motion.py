@@ -161,16 +161,16 @@ def draw(cases, joints):
         p_ax.set_ylabel("Σ u·q̇ (W)", fontsize=8)
     p_ax.set_xlabel("t (s)", fontsize=8)
     p_ax.axhline(0.0, color="0.6", lw=0.6)
-    p_ax.legend(fontsize=7, title="energy", title_fontsize=7)
+    p_ax.legend(fontsize=7, title="energy", title_fontsize=7, loc="upper left")
     for ax in q_axes + u_axes + cop_axes + [p_ax]:
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
     handles = [plt.Line2D([], [], color=colours[n % len(colours)], lw=2) for n in range(len(cases))]
     labels = [f"{c['label']} — {c['row']['ipopt_status']}"
               + (f", energy {c['row']['energy']:.4g} J" if mr.finite(c["row"]["energy"]) else "") for c in cases]
-    fig.legend(handles, labels, loc="upper center", ncol=1 if len(cases) > 2 else len(cases), fontsize=8,
-               frameon=False)
-    top_margin = 0.012 * (len(cases) if len(cases) > 2 else 1) + 0.04
+    # One label per line: a case's label (its swept fields) can be as wide as the figure.
+    fig.legend(handles, labels, loc="upper center", ncol=1, fontsize=8, frameon=False)
+    top_margin = 0.02 * len(cases) + 0.035
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=1.0 - top_margin)
     return fig
 
