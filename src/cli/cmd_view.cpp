@@ -37,14 +37,27 @@ void run_view(const ViewOptions& o) {
   std::error_code ec;
   if (out != "-" && std::filesystem::equivalent(out, o.db, ec))
     throw InputError("--out " + out + ": is the database itself");
-  // Everything is computed before the file is opened: a bad case leaves no file behind.
-  OutputFile file(out, "--out");
-  file.stream() << html;
-  file.close();
+  // Everything is computed before a file is opened, and the page goes to OUT.part, renamed to OUT
+  // once whole: a bad case or a failed write leaves no file behind and a former OUT as it was.
+  const bool to_stdout = out == "-";
+  if (!to_stdout && std::filesystem::is_directory(out, ec)) throw InputError("--out " + out + ": is a folder, not a file");
+  const std::string part = to_stdout ? out : out + ".part";
+  try {
+    OutputFile file(part, "--out");
+    file.stream() << html;
+    file.close();
+    if (!to_stdout) {
+      std::filesystem::rename(part, out, ec);
+      if (ec) throw InputError("--out " + out + ": cannot write (" + ec.message() + ")");
+    }
+  } catch (...) {
+    if (!to_stdout) std::filesystem::remove(part, ec);
+    throw;
+  }
   size_t frames = 0;
   for (const auto& c : view["cases"]) frames = std::max(frames, c["frames"]["t"].size());
-  std::fprintf(file.is_stdout() ? stderr : stdout, "wrote %s (%zu case%s, up to %zu frames at %g Hz, %.1f MB)\n",
-               file.is_stdout() ? "the page to standard output" : out.c_str(), ids.size(), ids.size() == 1 ? "" : "s",
+  std::fprintf(to_stdout ? stderr : stdout, "wrote %s (%zu case%s, up to %zu frames at %g Hz, %.1f MB)\n",
+               to_stdout ? "the page to standard output" : out.c_str(), ids.size(), ids.size() == 1 ? "" : "s",
                frames, o.rate, html.size() / 1e6);
 }
 
