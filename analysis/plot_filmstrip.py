@@ -50,18 +50,6 @@ def export_links(motopt, db, case, rate, tmp):
     return data[:, 0], names, P, parents
 
 
-def stored_case(conn, key):
-    """The case row (and its result) export resolved: by id, else by hash prefix."""
-    sql = ("SELECT c.id, c.hash, c.grid, c.fields, c.case_toml, r.energy, r.ipopt_status FROM cases c "
-           "LEFT JOIN results r ON r.case_id = c.id WHERE ")
-    row = None
-    if key.isdigit():
-        row = conn.execute(sql + "c.id = ?", (int(key),)).fetchone()
-    if row is None:
-        row = conn.execute(sql + "substr(c.hash, 1, length(?1)) = ?1", (key.lower(),)).fetchone()
-    return row
-
-
 def chain_of(link):
     """Links of one limb share a colour: the name up to its first '_' (RLEG_LINK3 → RLEG)."""
     return re.split(r"[_\d]", link, maxsplit=1)[0] or link
@@ -89,8 +77,8 @@ def main():
     for link in a.trace:
         if link not in names:
             mr.fail(f"--trace {link}: no such link (links: {', '.join(names)})")
-    row = stored_case(conn, a.case)
-    case = tomllib.loads(row["case_toml"]) if row else {}
+    row = mr.find_case(conn, a.case, a.db)
+    case = tomllib.loads(row["case_toml"])
     contact = case.get("contact", {})
     z_floor = -contact.get("z_surf", 0.0) if contact.get("enabled", True) else None
 
@@ -135,17 +123,15 @@ def main():
                 ax.set_xlabel(hlabel, fontsize=8)
             if col == 0:
                 ax.set_ylabel(f"{view}\nz (m)", fontsize=8)
-    title = f"case {a.case}"
-    if row:
-        fields = json.loads(row["fields"])
-        desc = ", ".join(f"{k} = {mr.value_text(v)}" for k, v in fields.items())
-        energy = f", energy {row['energy']:.4g} J" if mr.finite(row["energy"]) else ""
-        title = (f"case {row['id']} ({row['hash'][:12]}), grid {row['grid']}{': ' + desc if desc else ''}\n"
-                 f"{row['ipopt_status']}{energy}, tf {t[-1]:.3f} s")
+    fields = json.loads(row["fields"])
+    desc = ", ".join(f"{k} = {mr.value_text(v)}" for k, v in fields.items())
+    energy = f", energy {row['energy']:.4g} J" if mr.finite(row["energy"]) else ""
+    title = (f"case {row['id']} ({row['hash'][:12]}), grid {row['grid']}{': ' + desc if desc else ''}\n"
+             f"{row['ipopt_status']}{energy}, tf {t[-1]:.3f} s")
     chars = int(fig.get_figwidth() * 13)  # ≈ characters per line at fontsize 9
     fig.suptitle("\n".join(textwrap.fill(line, chars) for line in title.split("\n")), fontsize=9)
     fig.tight_layout()
-    stem = f"filmstrip_{row['id'] if row else mr.safe_name(a.case)}.png"
+    stem = f"filmstrip_{row['id']}.png"
     out = a.out or os.path.join(mr.default_out_dir(a.db), stem)
     if os.path.dirname(out):
         os.makedirs(os.path.dirname(out), exist_ok=True)
