@@ -35,14 +35,7 @@ using test::RunResult;
 using test::shell_quote;
 using test::slurp;
 
-fs::path fresh_dir(const std::string& tag) {
-  static int counter = 0;
-  const fs::path d = fs::temp_directory_path() /
-                     ("motopt_exit_test_" + std::to_string(::getpid()) + "_" + tag + "_" + std::to_string(counter++));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh_dir(const std::string& tag) { return test::fresh_dir("exit_test_" + tag); }
 
 /// Starts motopt ARGS (no shell), sends `sig` `delay` after its exec, and returns its raw wait
 /// status; its stdout and stderr go to `log`.

@@ -32,12 +32,7 @@ using test::RunResult;
 using test::shell_quote;
 using test::slurp;
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  return lines;
-}
+using test::lines_of;
 
 std::vector<std::string> split(const std::string& line, char sep) {
   std::vector<std::string> cells;
@@ -51,11 +46,7 @@ std::vector<std::string> split(const std::string& line, char sep) {
 class CliExportTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    static int counter = 0;
-    dir_ = fs::temp_directory_path() /
-           ("motopt_cli_export_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test::fresh_dir("cli_export_test");
     db_ = (dir_ / "r.sqlite").string();
   }
   void TearDown() override { fs::remove_all(dir_); }

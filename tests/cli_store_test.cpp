@@ -37,12 +37,7 @@ using test::RunResult;
 using test::shell_quote;
 using test::slurp;
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  return lines;
-}
+using test::lines_of;
 
 
 /// A fresh directory per test holding a database with one hand-made study of three cases: two
@@ -50,11 +45,7 @@ std::vector<std::string> lines_of(const std::string& text) {
 class CliStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    static int counter = 0;
-    dir_ = fs::temp_directory_path() /
-           ("motopt_cli_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test::fresh_dir("cli_store_test");
     db_path_ = (dir_ / "r.sqlite").string();
   }
   void TearDown() override { fs::remove_all(dir_); }

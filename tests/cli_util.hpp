@@ -1,5 +1,6 @@
 #pragma once
-// Running the built motopt binary from tests: one copy for every CLI test file.
+// Running the built motopt binary from tests, and the scratch folders and text helpers the tests
+// around it share: one copy for every test file.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,10 +13,29 @@
 #include <sstream>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 namespace motopt::test {
+
+/// A fresh, empty folder for one test: <temp>/motopt_<tag>_<pid>_<n>, n counting in this process.
+inline std::filesystem::path fresh_dir(const std::string& tag) {
+  static int counter = 0;
+  const std::filesystem::path d = std::filesystem::temp_directory_path() /
+                                  ("motopt_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+/// The lines of a text, without their line breaks.
+inline std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
 
 /// A whole file's bytes ("" when it cannot be read).
 inline std::string slurp(const std::filesystem::path& p) {

@@ -21,6 +21,7 @@
 #include <kdl_parser/kdl_parser.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "cli_util.hpp"
 #include "export/exporter.hpp"
 #include "model/errors.hpp"
 #include "problem/case.hpp"
@@ -56,12 +57,7 @@ std::vector<std::string> split(const std::string& line, char sep) {
   return cells;
 }
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  return lines;
-}
+using test::lines_of;
 
 /// The rows of a seqplay file: whitespace-separated numbers, as hrpsys's interpolator::load reads them.
 std::vector<std::vector<double>> seqplay_rows(const std::string& text) {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_util.hpp"
 #include "model/errors.hpp"
 #include "store/database.hpp"
 #include "store/merge.hpp"
@@ -200,9 +201,7 @@ std::string error_of(F f) {
 class MergeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    static int counter = 0;
-    dir_ = fs::temp_directory_path() / ("motopt_merge_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(dir_);
+    dir_ = test::fresh_dir("merge_test");
     fs::create_directories(dir_ / "in");
     fs::create_directories(dir_ / "out");
   }

@@ -18,6 +18,7 @@
 #include "model/errors.hpp"
 #include "store/database.hpp"
 #include "store/runner_lock.hpp"
+#include "cli_util.hpp"
 #include "test_util.hpp"
 
 namespace motopt::store {
@@ -36,11 +37,7 @@ std::string slurp(const fs::path& p) {
 class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    static int counter = 0;
-    dir_ = fs::temp_directory_path() /
-           ("motopt_store_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test::fresh_dir("store_test");
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string file(const std::string& name) const { return (dir_ / name).string(); }
