@@ -12,7 +12,7 @@ PKGS=(build-essential cmake pkg-config git libeigen3-dev coinor-libipopt-dev lib
       libboost-dev libyaml-cpp-dev liborocos-kdl-dev libkdl-parser-dev libgtest-dev libbenchmark-dev
       openmpi-bin libopenmpi-dev python3-matplotlib python3-numpy python3-pandas bc)
 # Only for the tests: the page of `motopt view` is checked in headless Chromium.
-TEST_PKGS=(chromium)
+TEST_PKGS=(chromium fonts-liberation)
 
 install_missing() {
   local missing=()
