@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <map>
 #include <random>
@@ -24,6 +25,7 @@
 #include "cli_util.hpp"
 #include "export/exporter.hpp"
 #include "model/errors.hpp"
+#include "model/toml_util.hpp"
 #include "problem/case.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
@@ -135,9 +137,11 @@ TEST(Export, NumberTextReadsBackExactly) {
   std::uniform_int_distribution<int> exponent(-300, 300);
   for (int i = 0; i < 1000; ++i) {
     const double v = std::ldexp(mantissa(rng), exponent(rng));
-    EXPECT_EQ(std::strtod(exports::number_text(v).c_str(), nullptr), v) << exports::number_text(v);
+    EXPECT_EQ(std::strtod(toml_util::number_text(v).c_str(), nullptr), v) << toml_util::number_text(v);
   }
-  EXPECT_EQ(exports::number_text(0.1), "0.1");
+  EXPECT_EQ(toml_util::number_text(0.1), "0.1");
+  EXPECT_EQ(toml_util::number_text(-std::numeric_limits<double>::quiet_NaN()), "nan");
+  EXPECT_EQ(toml_util::number_text(-std::numeric_limits<double>::infinity()), "-inf");
 }
 
 TEST(Export, CsvRoundTripsTheSamplesAtExactlyTheRateInTheUrdfJointOrder) {

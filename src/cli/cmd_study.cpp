@@ -1,6 +1,5 @@
 // motopt plan / run / worker: study expansion, the parallel sweep, the worker process.
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -15,6 +14,7 @@
 #include "cli/output.hpp"
 #include "model/errors.hpp"
 #include "model/stop_signal.hpp"
+#include "model/toml_util.hpp"
 #include "store/database.hpp"
 #include "store/runner_lock.hpp"
 #include "study/case_request.hpp"
@@ -56,11 +56,7 @@ nlohmann::json json_value(const toml::node* n) {
 /// plan's CSV is a points file giving the same cases), null as an empty cell.
 std::string csv_cell(const nlohmann::json& v) {
   if (v.is_null()) return "";
-  if (v.is_number_float()) {
-    char buf[64];
-    const auto r = std::to_chars(buf, buf + sizeof buf, v.get<double>());
-    return std::string(buf, r.ptr);
-  }
+  if (v.is_number_float()) return toml_util::number_text(v.get<double>());
   return csv_field(v.is_string() ? v.get<std::string>() : v.dump());
 }
 

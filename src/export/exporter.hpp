@@ -45,7 +45,4 @@ const std::vector<std::unique_ptr<Exporter>>& exporter_registry();
 /// The format named `name`, or null.
 const Exporter* find_exporter(const std::string& name);
 
-/// The shortest text that reads back as exactly x (std::to_chars); "nan", "inf", "-inf" otherwise.
-std::string number_text(double x);
-
 }  // namespace motopt::exports

@@ -98,8 +98,9 @@ inline double get_number_or(const std::string& file, const toml::table& t, const
   return t.contains(key) ? get_number(file, t, prefix, key) : fallback;
 }
 
-/// Shortest text that reads back as `x` ("1e+300", "0.1", "nan").
+/// Shortest text that reads back as `x` ("1e+300", "0.1"); "nan", "inf", "-inf" otherwise.
 inline std::string number_text(double x) {
+  if (std::isnan(x)) return "nan";  // std::to_chars writes a negative NaN "-nan"
   char buf[64];
   const auto r = std::to_chars(buf, buf + sizeof buf, x);
   return std::string(buf, r.ptr);

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -20,6 +19,7 @@
 
 #include "model/errors.hpp"
 #include "model/stop_signal.hpp"
+#include "model/toml_util.hpp"
 #include "motopt/version.hpp"
 #include "store/sqlite_util.hpp"
 
@@ -268,12 +268,6 @@ std::vector<double> doubles_of_json(const std::string& text, const std::string& 
   }
 }
 
-/// The shortest decimal text that reads back to the same double.
-std::string shortest(double d) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, d);
-  return std::string(buf, r.ptr);
-}
 
 Stats stats_of(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
@@ -920,7 +914,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
     if (step != SQLITE_ROW) {
       if (guard.stopped) throw InputError(path_ + ": query stopped by a signal");
       if (guard.timed_out)
-        throw InputError(path_ + ": query stopped after the " + shortest(limits.timeout) + " s limit (--timeout)");
+        throw InputError(path_ + ": query stopped after the " + toml_util::number_text(limits.timeout) + " s limit (--timeout)");
       if (!guard.refused.empty()) throw denied(sqlite3_sql(raw));
       if (database_fault(step)) fail(db_, step, path_, "query");
       throw InputError(path_ + ": SQL error: " + sqlite3_errmsg(db_));
@@ -939,7 +933,7 @@ QueryTable Database::query(const std::string& sql, const QueryLimits& limits) {
           row.emplace_back(std::to_string(sqlite3_column_int64(raw, c))), types.push_back(ValueType::kInteger);
           break;
         case SQLITE_FLOAT:
-          row.emplace_back(shortest(sqlite3_column_double(raw, c))), types.push_back(ValueType::kReal);
+          row.emplace_back(toml_util::number_text(sqlite3_column_double(raw, c))), types.push_back(ValueType::kReal);
           break;
         case SQLITE_BLOB: {
           const auto* p = static_cast<const unsigned char*>(sqlite3_column_blob(raw, c));

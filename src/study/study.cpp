@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -50,10 +49,8 @@ std::string file_hash(const std::string& path) {
 /// A value as TOML text; a non-integral double in the shortest text that reads back to it (0.7,
 /// not toml++'s 0.69999999999999996).
 std::string node_text(const toml::node& n) {
-  if (const auto d = n.value_exact<double>(); d && std::isfinite(*d) && *d != std::floor(*d)) {
-    char buf[64];
-    return std::string(buf, std::to_chars(buf, buf + sizeof buf, *d).ptr);
-  }
+  if (const auto d = n.value_exact<double>(); d && std::isfinite(*d) && *d != std::floor(*d))
+    return tu::number_text(*d);
   std::ostringstream s;
   n.visit([&](const auto& v) {
     if constexpr (toml::is_string<decltype(v)>) s << toml::value<std::string>(v.get());

@@ -5,8 +5,12 @@
 #include <vector>
 
 #include "export/exporter.hpp"
+#include "model/toml_util.hpp"
 
 namespace motopt::exports {
+
+/// Every number of every format: the shortest text that reads back as exactly the same double.
+using toml_util::number_text;
 
 std::unique_ptr<Exporter> make_csv_exporter();               // formats/csv.cpp
 std::unique_ptr<Exporter> make_links_exporter();             // formats/links.cpp
