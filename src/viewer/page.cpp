@@ -293,7 +293,6 @@ Json case_view(const std::string& db_path, const store::StoredCase& sc, const st
 }
 
 Json view_data(store::Database& db, const std::vector<std::string>& keys, double rate, std::vector<int64_t>* ids_out) {
-  check_view_rate(rate);
   if (keys.empty()) throw InputError("view: give at least one case");
   Json cases = Json::array();
   std::map<int64_t, std::string> given;  // case id → the key that named it
