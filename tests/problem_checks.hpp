@@ -118,6 +118,13 @@ inline void check_hessian(MotionProblem& p, const std::vector<double>& x, double
     for (int col = 0; col <= r; ++col, ++e)
       // Forward differences with h ≈ 1.5e-8: error ≈ h·|∇³L| + ε·|∇L|/h ≈ 1e-6 relative.
       ASSERT_NEAR(H[e], ref(r, col), 1e-4 * scale) << "H(" << r << "," << col << ") " << what;
+  // The tf row (closed form, its entries much smaller than the q–q block's) against its own scale.
+  if (p.tf_free()) {
+    const double tf_scale = ref.row(n - 1).cwiseAbs().maxCoeff();
+    const int first = (n - 1) * n / 2;
+    for (int col = 0; col < n; ++col)
+      ASSERT_NEAR(H[first + col], ref(n - 1, col), 1e-5 * tf_scale + 1e-9 * scale) << "H(tf," << col << ") " << what;
+  }
 }
 
 

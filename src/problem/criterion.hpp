@@ -34,6 +34,10 @@ class Criterion {
                                   RowScratch& s, double* out) const = 0;
   /// scale · ∂c_i/∂tf at a fixed state.
   virtual double share_tf_partial(const InstantInfo& i, const InstantState& st, double tf, double scale) const = 0;
+  /// Whether each share is tf times a function of the state (an integral's dt = tf·w_i), so that
+  /// ∂²c_i/∂s∂tf = (∂c_i/∂s)/tf and ∂²c_i/∂tf² = 0 at a fixed state; otherwise a share does not
+  /// depend on tf at a fixed state (share_tf_partial 0). The Hessian's tf column relies on it.
+  virtual bool shares_linear_in_tf() const { return false; }
   /// kDynamics: scale times c_i's y, z and curvatures, added into w.
   virtual void add_dynamics_weights(const InstantInfo& /*i*/, const InstantState& /*st*/, double /*tf*/, double /*scale*/,
                                     DynamicsWeights& /*w*/) const {}

@@ -54,6 +54,8 @@ MotionProblem::Scratch::Scratch(int nq)
       J(Eigen::MatrixXd::Zero(nq + 6, 3 * nq)),
       JtD(Eigen::MatrixXd::Zero(3 * nq, nq + 6)),
       Hv(Eigen::MatrixXd::Zero(nq, nq)),
+      Hvjp(Eigen::MatrixXd::Zero(3 * nq, nq)),
+      g_tf(Eigen::VectorXd::Zero(3 * nq)),
       second_order(nq),
       moves(nq, 0) {
   dw.y.setZero(nq), dw.d2u.setZero(nq);
@@ -440,6 +442,19 @@ void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_no
   });
 }
 
+void MotionProblem::tf_linear_state_gradient(int i, InstantState& st, double tf_now, double sigma,
+                                             const double* lambda, Scratch& s, double* out) const {
+  Eigen::Map<Eigen::VectorXd>(out, 3 * model_.nq).setZero();
+  if (sigma != 0.0 && criterion_->shares_linear_in_tf() && criterion_->has_share(info(i)))
+    criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
+  if (!lambda) return;
+  for_each_row_at(i, lambda, [&](const Row& row, double l) {
+    if (!row.integral) return;
+    const Criterion& term = *integral_term(row);
+    if (term.shares_linear_in_tf()) term.add_share_gradient(info(i), st, tf_now, l, s.rows, out);
+  });
+}
+
 void MotionProblem::add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s,
                                            double* out) const {
   const int nq = model_.nq;
@@ -541,6 +556,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   Stopwatch sw(eval_seconds_), sw_hessian(hess_seconds_);
   ++hess_count_;
   const double tf0 = tf(x);
+  const bool tf_free = c_.tf_free;
   // h = √ε·max(1, |v|): forward-difference error O(h·|∇³L|).
   constexpr double kRelStep = 1.4901161193847656e-08;
 
@@ -550,16 +566,25 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   // through u, the base wrench W and q̇ itself, at most quadratically with diagonal curvature
   // (kDynamics: instant_dynamics_weights), or are kinematic (kState), or linear. So with
   // J = ∂(u, W)/∂s and y = ∂ℓ/∂u, z = ∂ℓ/∂W:
-  //   ∂²ℓ/∂s∂q = ∂²(yᵀu + zᵀW)/∂s∂q (y, z fixed: rnea_vjp_q_jacobian) + Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J_q
-  //              + [0; u_qd ∂u/∂q; 0] (the u·q̇ of eq. 20) + the kState terms by forward differences
-  //              of their gradient along the joints they depend on (kinematics only);
-  // the (q̇, q̈) rows of the q columns give the q̇ and q̈ columns' q rows by symmetry; and, u and W
-  // being linear in q̈ and quadratic in q̇ (velocity_hessian),
-  //   ∂²ℓ/∂(q̇, q̈)² = Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J + (∂²ℓ/∂u∂q̇ terms) + [∂²(yᵀu + zᵀW)/∂q̇², 0; 0, 0].
+  //   ∂²ℓ/∂s² = Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J (symmetric: its lower triangle, one product)
+  //             + ∂²(yᵀu + zᵀW)/∂s∂q in the q columns (y, z fixed: rnea_vjp_q_jacobian)
+  //             + the u·q̇ of eq. 20's cross terms + ∂²(yᵀu + zᵀW)/∂q̇² (velocity_hessian)
+  //             + the kState terms' q columns by forward differences of their gradient along the
+  //               joints they depend on (kinematics only);
+  // the q columns' (q̇, q̈) rows give the q̇ and q̈ columns' q rows by symmetry (u and W are linear in q̈).
   // Each instant's ∂²ℓ_i/∂s² is computed by one thread into its own matrix, and the sum over the
   // instants is taken in instant order afterwards: the Hessian is bitwise the same whatever the
   // number of threads (the study runner relies on this).
+  // The tf column in closed form: with ∂s/∂tf = v = (0, −q̇/tf, −2q̈/tf) and the shares that are tf
+  // times a function of the state (gradient g¹_i),
+  //   ∂²L/∂p∂tf = Σ_i A_iᵀ (Hs_i v + g¹_i/tf) + (∂A_i/∂tf)ᵀ g_i,
+  //   ∂²L/∂tf²  = Σ_i v·(Hs_i v + 2 g¹_i/tf) + g_i·∂v/∂tf,   ∂v/∂tf = (0, 2q̇/tf², 6q̈/tf²),
+  // plus the criterion's and integral rows' C_tf curvature.
   hess_state_.resize(count);
+  if (tf_free) {
+    hess_tf_ds_.resize(3 * nq, count), hess_tf_g_.resize(3 * nq, count);
+    hess_tf_tt_.resize(count);
+  }
 #pragma omp parallel for num_threads(threads) schedule(dynamic) if (threads > 1)
   for (int i = 0; i < count; ++i) {
     const int t = threads > 1 ? omp_get_thread_num() : 0;
@@ -576,13 +601,17 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     J.topLeftCorner(nq, nq) = dd.dtau_dq, J.block(0, nq, nq, nq) = dd.dtau_dqd, J.topRightCorner(nq, nq) = dd.dtau_dqdd;
     J.bottomLeftCorner(6, nq) = dd.dwrench_dq, J.block(nq, nq, 6, nq) = dd.dwrench_dqd;
     J.bottomRightCorner(6, nq) = dd.dwrench_dqdd;
+    // The rows of J with curvature: u always, W only when some ∂²ℓ/∂W² is nonzero.
+    const int curved = (dw.d2W.array() != 0.0).any() ? nq + 6 : nq;
     JtD.leftCols(nq).noalias() = J.topRows(nq).transpose() * dw.d2u.asDiagonal();
-    JtD.rightCols(6).noalias() = J.bottomRows(6).transpose() * dw.d2W.asDiagonal();
+    if (curved > nq) JtD.rightCols(6).noalias() = J.bottomRows(6).transpose() * dw.d2W.asDiagonal();
+    Hs.triangularView<Eigen::Lower>() = JtD.leftCols(curved) * J.topRows(curved);
+    for (int c = 1; c < 3 * nq; ++c) Hs.col(c).head(c) = Hs.row(c).head(c).transpose();
 
     // The q columns: through u and W in closed form.
     auto Hq = Hs.leftCols(nq);
-    dynamics::rnea_vjp_q_jacobian(model_, dd, dw.y, dw.z, s.second_order, Hq);
-    Hq.noalias() += JtD * J.leftCols(nq);
+    dynamics::rnea_vjp_q_jacobian(model_, dd, dw.y, dw.z, s.second_order, s.Hvjp);
+    Hq += s.Hvjp;
     if (dw.u_qd != 0.0) Hq.middleRows(nq, nq) += dw.u_qd * dd.dtau_dq;  // ∂²(u_qd u·q̇)/∂q̇∂q
     // The kState terms: forward differences of their gradient along each joint they depend on, each
     // moved state from the previous one by forward_kinematics_update (q_prev back, q_d moved).
@@ -608,9 +637,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
       }
     }
     Hs.block(0, nq, nq, 2 * nq) = Hs.block(nq, 0, 2 * nq, nq).transpose();
-    // The (q̇, q̈) block.
+    // The (q̇, q̈) block beyond Jᵀ D J.
     auto V = Hs.bottomRightCorner(2 * nq, 2 * nq);
-    V.noalias() = JtD.bottomRows(2 * nq) * J.rightCols(2 * nq);
     if (dw.u_qd != 0.0) {  // ∂²ℓ/∂u_j∂q̇_j = u_qd (the mechanical power u·q̇ of eq. 20)
       V.topLeftCorner(nq, nq) += dw.u_qd * (dd.dtau_dqd + dd.dtau_dqd.transpose());
       V.bottomLeftCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;  // symmetric
@@ -620,58 +648,73 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     V.topLeftCorner(nq, nq) += Hv;
     for (int r = 0; r < nq; ++r)  // symmetrize the q–q block (its differenced part)
       for (int c = 0; c < r; ++c) Hs(r, c) = Hs(c, r) = 0.5 * (Hs(r, c) + Hs(c, r));
+
+    if (tf_free) {
+      auto g = hess_tf_g_.col(i);
+      auto ds = hess_tf_ds_.col(i);
+      instant_state_gradient(i, base, tf0, sigma, lambda, s, s.g.data());
+      g = s.g;
+      tf_linear_state_gradient(i, base, tf0, sigma, lambda, s, s.g_tf.data());
+      // Hs v (v's q part is 0) + g¹/tf.
+      ds.noalias() = Hs.middleCols(nq, nq) * (-base.qd / tf0) + Hs.rightCols(nq) * (-2.0 * base.qdd / tf0);
+      ds += s.g_tf / tf0;
+      const double v_ds = ds.segment(nq, nq).dot(-base.qd / tf0) + ds.tail(nq).dot(-2.0 * base.qdd / tf0);
+      const double v_g1 = s.g_tf.segment(nq, nq).dot(-base.qd / tf0) + s.g_tf.tail(nq).dot(-2.0 * base.qdd / tf0);
+      const double g_dv = s.g.segment(nq, nq).dot(2.0 * base.qd) / (tf0 * tf0) +
+                          s.g.tail(nq).dot(6.0 * base.qdd) / (tf0 * tf0);
+      hess_tf_tt_[i] = v_ds + v_g1 / tf0 + g_dv;
+    }
   }
   Eigen::MatrixXd& H = hess_;
   H.setZero(n_, n_);
   Eigen::MatrixXd& HsA = hess_sA_;
+  Eigen::VectorXd& col_tf = hess_tf_col_;
+  if (tf_free) col_tf.setZero(n_);
   for (int i = 0; i < count; ++i) {
     const InstantState& base = instants_[i];
     const Eigen::MatrixXd& Hs = hess_state_[i];
     // H_p += Aᵀ Hs A over the live parameters (column (j, l) of A: w_l at q_j, w'_l/tf at q̇_j,
-    // w''_l/tf² at q̈_j).
+    // w''_l/tf² at q̈_j), in the lower block triangle only (rows of joints k ≥ j): H is symmetric.
     const int live = base.w.count;
     double a[3][4];
     for (int l = 0; l < live; ++l)
       a[0][l] = base.w.w[l], a[1][l] = base.w.dw[l] / tf0, a[2][l] = base.w.ddw[l] / (tf0 * tf0);
     for (int j = 0; j < nq; ++j)
       for (int l = 0; l < live; ++l)
-        HsA.col(j * live + l) = a[0][l] * Hs.col(j) + a[1][l] * Hs.col(nq + j) + a[2][l] * Hs.col(2 * nq + j);
+        for (int c = 0; c < 3; ++c)
+          HsA.col(j * live + l).segment(c * nq + j, nq - j) =
+              a[0][l] * Hs.col(j).segment(c * nq + j, nq - j) + a[1][l] * Hs.col(nq + j).segment(c * nq + j, nq - j) +
+              a[2][l] * Hs.col(2 * nq + j).segment(c * nq + j, nq - j);
     for (int j = 0; j < nq; ++j)
       for (int l = 0; l < live; ++l) {
         const int col = j * np + base.w.index[l];
-        for (int k = 0; k < nq; ++k)
+        for (int k = j; k < nq; ++k)
           for (int m = 0; m < live; ++m)
             H(k * np + base.w.index[m], col) += a[0][m] * HsA(k, j * live + l) + a[1][m] * HsA(nq + k, j * live + l) +
                                                 a[2][m] * HsA(2 * nq + k, j * live + l);
       }
-  }
-
-  if (c_.tf_free) {
-    // The tf column: forward difference of every instant's share of ∇L (tf enters every instant).
-    Scratch& s = scratch_[0];
-    InstantState& st = hess_states_[0];
-    const double h = kRelStep * std::max(1.0, std::abs(tf0));
-    Eigen::VectorXd& col = hess_tf_col_;  // P_ holds x's parameters (ensure above)
-    Eigen::VectorXd& share = hess_tf_share_;
-    col.setZero(n_);
-    for (int i = 0; i < count; ++i) {
-      share.setZero(n_);
-      add_instant_lagrangian_gradient(i, instants_[i], tf0, sigma, lambda, s, share.data());
-      st.s = instants_[i].s;
-      st.w = instants_[i].w;
-      set_state(st, P_, tf0 + h);
-      compute(st, true);
-      add_instant_lagrangian_gradient(i, st, tf0 + h, sigma, lambda, s, col.data());
-      col -= share;
+    if (tf_free) {
+      const auto ds = hess_tf_ds_.col(i), g = hess_tf_g_.col(i);
+      // A_iᵀ ds + (∂A_i/∂tf)ᵀ g, ∂A/∂tf: −w'_l/tf² at q̇_j, −2 w''_l/tf³ at q̈_j.
+      for (int j = 0; j < nq; ++j)
+        for (int l = 0; l < live; ++l)
+          col_tf[j * np + base.w.index[l]] += a[0][l] * ds[j] + a[1][l] * (ds[nq + j] - g[nq + j] / tf0) +
+                                              a[2][l] * (ds[2 * nq + j] - 2.0 * g[2 * nq + j] / tf0);
+      col_tf[n_ - 1] += hess_tf_tt_[i];
     }
-    col /= h;
-    col[n_ - 1] += sigma * criterion_->tf_term_curvature(tf0);
-    for (size_t r = 0; r < rows_.size(); ++r)
-      if (rows_[r].integral && lambda[r] != 0.0) col[n_ - 1] += lambda[r] * integral_term(rows_[r])->tf_term_curvature(tf0);
-    H.row(n_ - 1) = col.transpose();
-    H.col(n_ - 1) = col;
   }
-  for_each_hessian_entry(n_, [&](int e, int r, int c) { values[e] = 0.5 * (H(r, c) + H(c, r)); });
+  if (tf_free) {
+    col_tf[n_ - 1] += sigma * criterion_->tf_term_curvature(tf0);
+    for (size_t r = 0; r < rows_.size(); ++r)
+      if (rows_[r].integral && lambda[r] != 0.0) col_tf[n_ - 1] += lambda[r] * integral_term(rows_[r])->tf_term_curvature(tf0);
+  }
+  // The lower triangle: blocks of joints k > j as accumulated, the diagonal blocks (k = j)
+  // symmetrized, the tf row from its column.
+  for_each_hessian_entry(n_, [&](int e, int r, int c) {
+    if (tf_free && r == n_ - 1) values[e] = col_tf[c];
+    else if (r / np == c / np) values[e] = 0.5 * (H(r, c) + H(c, r));
+    else values[e] = H(r, c);
+  });
 }
 
 void MotionProblem::hessian_structure(int* rows, int* cols) const {

@@ -165,7 +165,15 @@ class MotionProblem {
   Eigen::MatrixXd hess_;                              // n × n, before symmetrizing
   Eigen::MatrixXd hess_sA_;                           // one instant's Hs·A, 3nq × 4nq (live parameters)
   std::vector<Eigen::MatrixXd> hess_state_;           // per instant: ∂²ℓ_i/∂(q, q̇, q̈)², 3nq × 3nq
-  Eigen::VectorXd hess_tf_col_, hess_tf_share_;       // the tf column; one instant's share of ∇L at x
+  Eigen::VectorXd hess_tf_col_;                       // the tf column, n
+  // Per instant (columns), for the tf column: ∂(∇_s ℓ_i)/∂tf = Hs·∂s/∂tf + (explicit), and ∇_s ℓ_i,
+  // 3nq × instants; and ∂²ℓ_i/∂tf² (through s and explicit).
+  Eigen::MatrixXd hess_tf_ds_, hess_tf_g_;
+  Eigen::VectorXd hess_tf_tt_;
+  /// The part of instant i's state gradient from shares that are tf times a function of the state
+  /// (the criterion's and the integral rows', Criterion::shares_linear_in_tf), 3 nq values into out.
+  void tf_linear_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
+                                double* out) const;
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the criterion's
   /// share at i and the rows at i; `lambda` null: the criterion's share only.
   void instant_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
@@ -183,6 +191,8 @@ class MotionProblem {
     Eigen::VectorXd g;                       // ∂ℓ_i/∂(q, q̇, q̈) (add_instant_lagrangian_gradient), 3nq
     Eigen::VectorXd g0, g1;                  // Hessian: kinematic state gradients at the instant and at a moved q, 3nq
     Eigen::MatrixXd J, JtD, Hv;              // Hessian: ∂(u, W)/∂(q, q̇, q̈), Jᵀ diag(∂²ℓ/∂(u, W)²), velocity_hessian
+    Eigen::MatrixXd Hvjp;                    // Hessian: rnea_vjp_q_jacobian's q columns, 3nq × nq
+    Eigen::VectorXd g_tf;                    // Hessian: tf_linear_state_gradient, 3nq
     DynamicsWeights dw;                      // Hessian: the weights at the instant
     dynamics::SecondOrderWorkspace second_order;  // Hessian: rnea_vjp_q_jacobian's
     std::vector<char> moves;                 // Hessian: per joint, whether a kinematic row depends on it

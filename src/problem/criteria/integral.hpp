@@ -15,6 +15,7 @@ class IntegralCriterion : public Criterion {
   void add_share_gradient(const InstantInfo& i, const InstantState& st, double tf, double scale, RowScratch& s,
                           double* out) const override;
   double share_tf_partial(const InstantInfo& i, const InstantState& st, double tf, double scale) const override;
+  bool shares_linear_in_tf() const override { return true; }  // c_i = tf · w_i · φ_i
   void add_dynamics_weights(const InstantInfo& i, const InstantState& st, double tf, double scale,
                             DynamicsWeights& w) const override;
   /// φ(u, q̇) at one state (for the energy: the power drawn, W).
