@@ -502,6 +502,9 @@ std::vector<Row> table() {
       {"set_lbfgs_history_wrap", "solver.lbfgs_history=4294967297"},
       {"set_threads_wrap", "solver.threads=4294967297"},
       {"set_max_cpu_time_nan", "solver.max_cpu_time=nan"},
+      {"set_inertia_carry_negative", "solver.inertia_carry=-0.1"},
+      {"set_inertia_carry_2", "solver.inertia_carry=2"},
+      {"set_inertia_carry_nan", "solver.inertia_carry=nan"},
   };
   for (const auto& [name, kv] : sets) {
     const std::string key = std::string(kv).substr(0, std::string(kv).find('='));

@@ -8,6 +8,7 @@
 
 #include "dynamics/rnea.hpp"
 #include "problem/motion_problem.hpp"
+#include "solver/ipopt_adapter.hpp"
 #include "solver/solve.hpp"
 #include "test_util.hpp"
 
@@ -36,6 +37,50 @@ TEST(Solve, RotorRestToRestConvergesToTheContinuousOptimumFromAbove) {
   // First order: the rest conditions q̈(0) = q̈(T) = 0 leave a boundary layer of width T/m, so the
   // error halves when the intervals double (measured 0.225, 0.098, 0.046 for m = 8, 16, 32).
   EXPECT_LT(previous_error, 0.06 * exact);
+}
+
+TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay) {
+  const problem::Case c = problem::load_case(src("studies/kick.toml"), {"motion.npj=7", "discretization.constraint_instants=5",
+                                                                        "discretization.integration_points=9"});
+  const Model model = load_case_model(c);
+  problem::MotionProblem p(c, model);
+  const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_hessian_nonzeros();
+  std::vector<double> x(n), lambda(m);
+  p.initial_point(x.data());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (double& l : lambda) l = u(rng);
+  std::vector<Ipopt::Index> rows(nnz), cols(nnz);
+  auto hessian_after = [&](IpoptAdapter& a, const std::vector<double>& regularizations) {
+    std::vector<double> h(nnz);
+    a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
+    for (size_t k = 0; k < regularizations.size(); ++k)
+      a.intermediate_callback(Ipopt::RegularMode, static_cast<int>(k), 0, 0, 0, 0, 0, regularizations[k], 0, 0, 0,
+                              nullptr, nullptr);
+    a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, h.data());
+    return h;
+  };
+  SolveOptions o;
+  SolveResult r;
+  IpoptAdapter plain(p, o, r, true, 0, 0.0, 0.0);
+  const std::vector<double> exact = hessian_after(plain, {0.0, 0.3, 0.2});  // no carry: the problem's Hessian
+  std::vector<double> direct(nnz);
+  p.lagrangian_hessian(x.data(), 0.7, lambda.data(), direct.data());
+  EXPECT_EQ(exact, direct);
+  // Iteration 0 reports no step; then δ = 0.3 (carried 0.3), none (0.15), 0.2 on top (0.35), none (0.175).
+  const std::vector<std::pair<std::vector<double>, double>> cases = {
+      {{0.9}, 0.0},
+      {{0.9, 0.3}, 0.3},
+      {{0.9, 0.3, 0.0}, 0.3 * 0.5},
+      {{0.9, 0.3, 0.0, 0.2}, 0.3 * 0.5 + 0.2},
+      {{0.9, 0.3, 0.0, 0.2, 0.0}, (0.3 * 0.5 + 0.2) * 0.5}};
+  for (const auto& [regularizations, carried] : cases) {
+    IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5);
+    const std::vector<double> h = hessian_after(a, regularizations);
+    for (int e = 0; e < nnz; ++e)
+      ASSERT_EQ(h[e], rows[e] == cols[e] ? exact[e] + carried : exact[e])
+          << "entry (" << rows[e] << ", " << cols[e] << ") after " << regularizations.size() << " iterations";
+  }
 }
 
 TEST(Solve, WarmStartFromANeighbourWithOtherRowsOrVariablesStillSolves) {

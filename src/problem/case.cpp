@@ -166,6 +166,12 @@ void read_case(CaseReader& r, Case& c, const std::string& base_dir) {
     throw solver.error("dense_check_rate", "dense_check_rate × motion.tf_max = " +
                                                tu::number_text(o.dense_check_rate * c.tf_max) + " samples exceed " +
                                                tu::number_text(kMaxDenseCheckSamples));
+  // Written to the resolved table only when given, so the cases that leave it out keep their hash.
+  o.inertia_carry = solver.optional_number("inertia_carry", Range::closed(0.0, 1.0), "",
+                                           "exact Hessian: the diagonal shift carried from one iteration's "
+                                           "inertia correction to the next, times this after an iteration that "
+                                           "needed none (default 0.5; 0: Ipopt's inertia correction alone)")
+                        .value_or(0.5);
   const std::string& file = r.file();
   o.ipopt_options = solver.text_map("ipopt", "raw Ipopt options (they override motopt's)",
                                     [&](const toml::node& v, const std::string& key) { return ipopt_option_text(file, v, key); });

@@ -57,6 +57,10 @@ struct SolverOptions {
   double max_cpu_time = 600.0;
   int threads = 1;                   // OpenMP threads for the per-instant dynamics (changes no result: not hashed)
   double dense_check_rate = 1000.0;  // Hz
+  // The exact Hessian's diagonal carries the last iteration's total perturbation δ (ours plus Ipopt's
+  // inertia correction), times this factor after an iteration that needed no correction; 0: Ipopt's
+  // inertia correction alone (solver/ipopt_adapter.cpp).
+  double inertia_carry = 0.5;
   std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
 };
 

@@ -13,9 +13,9 @@ bool all_finite(const double* v, int n) {
 }  // namespace
 
 IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result,
-                           bool exact_hessian, int iteration_offset, double t0)
+                           bool exact_hessian, int iteration_offset, double t0, double inertia_carry)
     : problem_(problem), options_(options), result_(result), t0_(t0), exact_hessian_(exact_hessian),
-      iteration_offset_(iteration_offset) {}
+      iteration_offset_(iteration_offset), inertia_carry_(exact_hessian ? inertia_carry : 0.0) {}
 
 double IpoptAdapter::seconds_since_start() const { return steady_seconds() - t0_; }
 
@@ -91,16 +91,30 @@ bool IpoptAdapter::eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Num
   if (!exact_hessian_) return false;
   if (!values) {
     problem_.hessian_structure(iRow, jCol);
+    hessian_diagonal_.clear();
+    for (Ipopt::Index e = 0; e < nele_hess; ++e)
+      if (iRow[e] == jCol[e]) hessian_diagonal_.push_back(e);
     return true;
   }
   problem_.lagrangian_hessian(x, obj_factor, lambda, values);
+  // Ipopt 3.11 factorizes with δ = 0 first and then with growing δ·I until the KKT matrix has the
+  // right inertia; the kick's Hessian is indefinite at most iterates, so that costs several
+  // factorizations an iteration. Starting from the δ that worked last makes the first one succeed
+  // mostly; the step is the one Ipopt takes with that δ, and δ decays to 0 where none is needed.
+  if (carried_shift_ > 0.0)
+    for (int e : hessian_diagonal_) values[e] += carried_shift_;
   return all_finite(values, nele_hess);
 }
 
 bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
                                          Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number,
-                                         Ipopt::Number, Ipopt::Number, Ipopt::Number alpha_pr, Ipopt::Index,
-                                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
+                                         Ipopt::Number regularization_size, Ipopt::Number, Ipopt::Number alpha_pr,
+                                         Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
+  // regularization_size: Ipopt's δ for the step to this iterate, on top of the carried one.
+  if (inertia_carry_ > 0.0 && iter > 0) {
+    carried_shift_ = regularization_size > 0.0 ? carried_shift_ + regularization_size : carried_shift_ * inertia_carry_;
+    if (carried_shift_ < 1e-20) carried_shift_ = 0.0;  // Ipopt's min_hessian_perturbation
+  }
   IterationLog it{iter + iteration_offset_, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
                   seconds_since_start()};
   result_.log.push_back(it);

@@ -3,6 +3,8 @@
 // problem; the adapter does no I/O and owns no physics.
 #include <IpTNLP.hpp>
 
+#include <vector>
+
 #include "model/clock.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/solve.hpp"
@@ -13,8 +15,9 @@ class IpoptAdapter : public Ipopt::TNLP {
  public:
   /// `exact_hessian`: provide the Lagrangian Hessian (MotionProblem::lagrangian_hessian) instead of L-BFGS.
   /// `t0`: steady-clock seconds at the start of the whole solve (iteration log times).
+  /// `inertia_carry`: the factor of the carried inertia correction (eval_h), 0 for none.
   IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result, bool exact_hessian,
-               int iteration_offset, double t0);
+               int iteration_offset, double t0, double inertia_carry);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override;
@@ -50,6 +53,9 @@ class IpoptAdapter : public Ipopt::TNLP {
   double t0_;
   bool exact_hessian_;
   int iteration_offset_;
+  double inertia_carry_;
+  std::vector<int> hessian_diagonal_;  // the entries (r, r) among the Hessian's values
+  double carried_shift_ = 0.0;         // δ_carried, added to the Hessian's diagonal
 };
 
 }  // namespace motopt::solver

@@ -127,7 +127,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   SolveOptions phase = options;
   phase.warm_start = warm;
   const int offset = result.log.empty() ? 0 : result.log.back().iter + 1;
-  Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0);
+  Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0, c.solver.inertia_carry);
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats))
     result.iterations += stats->IterationCount();
