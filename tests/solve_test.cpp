@@ -51,12 +51,16 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (double& l : lambda) l = u(rng);
   std::vector<Ipopt::Index> rows(nnz), cols(nnz);
-  auto hessian_after = [&](IpoptAdapter& a, const std::vector<double>& regularizations) {
+  // Iterations at μ = 1e-2, then optionally one at μ = 1e-5 (below which nothing is carried).
+  auto hessian_after = [&](IpoptAdapter& a, const std::vector<double>& regularizations, bool small_mu = false) {
     std::vector<double> h(nnz);
     a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
     for (size_t k = 0; k < regularizations.size(); ++k)
-      a.intermediate_callback(Ipopt::RegularMode, static_cast<int>(k), 0, 0, 0, 0, 0, regularizations[k], 0, 0, 0,
+      a.intermediate_callback(Ipopt::RegularMode, static_cast<int>(k), 0, 0, 0, 1e-2, 0, regularizations[k], 0, 0, 0,
                               nullptr, nullptr);
+    if (small_mu)
+      a.intermediate_callback(Ipopt::RegularMode, static_cast<int>(regularizations.size()), 0, 0, 0, 1e-5, 0, 0.2, 0,
+                              0, 0, nullptr, nullptr);
     a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, h.data());
     return h;
   };
@@ -81,6 +85,8 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
       ASSERT_EQ(h[e], rows[e] == cols[e] ? exact[e] + carried : exact[e])
           << "entry (" << rows[e] << ", " << cols[e] << ") after " << regularizations.size() << " iterations";
   }
+  IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5);
+  EXPECT_EQ(hessian_after(a, {0.9, 0.3}, true), exact) << "a correction carried below μ = 1e-4";
 }
 
 TEST(Solve, WarmStartFromANeighbourWithOtherRowsOrVariablesStillSolves) {

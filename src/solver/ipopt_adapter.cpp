@@ -7,6 +7,8 @@
 
 namespace motopt::solver {
 namespace {
+constexpr double kCarryMinMu = 1e-4;  // the barrier parameter below which no inertia correction is carried
+
 bool all_finite(const double* v, int n) {
   return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
 }
@@ -111,9 +113,11 @@ bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index
                                          Ipopt::Number regularization_size, Ipopt::Number, Ipopt::Number alpha_pr,
                                          Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
   // regularization_size: Ipopt's δ for the step to this iterate, on top of the carried one.
+  // Only while μ ≥ 1e-4: near the optimum Ipopt's own δ = 0 trial keeps the local convergence fast
+  // (a carried δ that decays by halves stalls a warm start at Solved To Acceptable Level).
   if (inertia_carry_ > 0.0 && iter > 0) {
     carried_shift_ = regularization_size > 0.0 ? carried_shift_ + regularization_size : carried_shift_ * inertia_carry_;
-    if (carried_shift_ < 1e-20) carried_shift_ = 0.0;  // Ipopt's min_hessian_perturbation
+    if (carried_shift_ < 1e-20 || mu < kCarryMinMu) carried_shift_ = 0.0;  // 1e-20: Ipopt's min_hessian_perturbation
   }
   IterationLog it{iter + iteration_offset_, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
                   seconds_since_start()};
