@@ -87,6 +87,13 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
   }
   IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5);
   EXPECT_EQ(hessian_after(a, {0.9, 0.3}, true), exact) << "a correction carried below μ = 1e-4";
+  IpoptAdapter b(p, o, r, true, 0, 0.0, 0.5);
+  b.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
+  b.intermediate_callback(Ipopt::RegularMode, 1, 0, 0, 0, 1e-2, 0, 0.3, 0, 0, 0, nullptr, nullptr);
+  b.intermediate_callback(Ipopt::RestorationPhaseMode, 2, 0, 0, 0, 1e-2, 0, 0.3, 0, 0, 0, nullptr, nullptr);
+  std::vector<double> h(nnz);
+  b.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, h.data());
+  EXPECT_EQ(h, exact) << "a correction carried into the restoration phase";
 }
 
 TEST(Solve, WarmStartFromANeighbourWithOtherRowsOrVariablesStillSolves) {

@@ -115,9 +115,12 @@ bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index
   // regularization_size: Ipopt's δ for the step to this iterate, on top of the carried one.
   // Only while μ ≥ 1e-4: near the optimum Ipopt's own δ = 0 trial keeps the local convergence fast
   // (a carried δ that decays by halves stalls a warm start at Solved To Acceptable Level).
+  // Nor in the restoration phase, whose own regularization ζ·D_R would come on top (a carried δ there
+  // let the swing arm's restoration end at a local infeasibility).
   if (inertia_carry_ > 0.0 && iter > 0) {
     carried_shift_ = regularization_size > 0.0 ? carried_shift_ + regularization_size : carried_shift_ * inertia_carry_;
-    if (carried_shift_ < 1e-20 || mu < kCarryMinMu) carried_shift_ = 0.0;  // 1e-20: Ipopt's min_hessian_perturbation
+    if (carried_shift_ < 1e-20 || mu < kCarryMinMu || mode == Ipopt::RestorationPhaseMode)
+      carried_shift_ = 0.0;  // 1e-20: Ipopt's min_hessian_perturbation
   }
   IterationLog it{iter + iteration_offset_, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
                   seconds_since_start()};
