@@ -106,6 +106,11 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   o.SetIntegerValue("mumps_permuting_scaling", 1);
   o.SetNumericValue("mumps_pivtol", 1e-10);
   o.SetIntegerValue("mumps_scaling", 0);
+  // README, "Measured": SCOTCH orders the kick's KKT matrix for the cheapest factorizations, and
+  // at most one second-order correction per step keeps the line search from jumping between
+  // basins of the barrier problem (fewer iterations over the cold kicks and the sweeps).
+  o.SetIntegerValue("mumps_pivot_order", 3);
+  o.SetIntegerValue("max_soc", 1);
   o.SetNumericValue("tol", tol);
   o.SetNumericValue("constr_viol_tol", c.solver.constr_viol_tol);
   o.SetNumericValue("acceptable_tol", c.solver.acceptable_tol);
