@@ -505,6 +505,7 @@ std::vector<Row> table() {
       {"set_inertia_carry_negative", "solver.inertia_carry=-0.1"},
       {"set_inertia_carry_2", "solver.inertia_carry=2"},
       {"set_inertia_carry_nan", "solver.inertia_carry=nan"},
+      {"set_deferred_family_unknown", "solver.deferred_family=\"contact_rows\""},
   };
   for (const auto& [name, kv] : sets) {
     const std::string key = std::string(kv).substr(0, std::string(kv).find('='));

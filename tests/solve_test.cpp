@@ -96,6 +96,52 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
   EXPECT_EQ(h, exact) << "a correction carried into the restoration phase";
 }
 
+// solver.deferred_family: the swing arm with its actuator rows, where they are active (tf 0.45 s)
+// and where the optimum without them already satisfies them at the constraint instants (0.6 s).
+TEST(Solve, ADeferredFamilyGivesAnOptimumOfTheFullProblem) {
+  const std::string file = src("tests/data/swing.toml");
+  auto solved = [&](double tf, const std::string& deferred, const std::optional<WarmStart>& warm = std::nullopt) {
+    const problem::Case c = problem::load_case(file, {"constraints.actuator.enabled=true", "motion.tf=" + std::to_string(tf),
+                                                      "solver.deferred_family=\"" + deferred + "\""});
+    const Model model = load_case_model(c);
+    problem::MotionProblem p(c, model);
+    SolveOptions o;
+    o.warm_start = warm;
+    SolveResult r = solve(c, model, o);
+    EXPECT_TRUE(r.optimal) << r.status << " tf " << tf << " " << deferred;
+    EXPECT_EQ(static_cast<int>(r.lambda.size()), p.num_constraints());
+    double actuator_multipliers = 0.0, actuator_violation = 0.0;
+    std::vector<double> g(p.num_constraints()), lo(p.num_constraints()), hi(p.num_constraints());
+    p.constraints(r.x.data(), g.data());
+    p.constraint_bounds(lo.data(), hi.data());
+    for (int k = 0; k < p.num_constraints(); ++k)
+      if (std::string(p.row_family(k)) == "actuator") {
+        actuator_multipliers += std::abs(r.lambda[k]);
+        actuator_violation = std::max({actuator_violation, g[k] - hi[k], lo[k] - g[k]});
+      }
+    EXPECT_LE(actuator_violation, 1e-6) << "tf " << tf << " " << deferred;
+    return std::make_tuple(r, actuator_multipliers);
+  };
+  // Active: the deferred solve adds the rows and ends where the full solve does, with their multipliers.
+  const auto [full, full_l] = solved(0.45, "none");
+  const auto [deferred, deferred_l] = solved(0.45, "actuator");
+  EXPECT_NEAR(deferred.energy, full.energy, 1e-6 * full.energy);
+  EXPECT_GT(full_l, 0.0);
+  EXPECT_NEAR(deferred_l, full_l, 1e-3 * full_l);
+  // Inactive at the instants: the optimum of the case without the family is kept (the same Ipopt
+  // run, so the same x to the bit), with multipliers 0 on the rows it satisfies.
+  const auto [full6, full6_l] = solved(0.6, "none");
+  const auto [deferred6, deferred6_l] = solved(0.6, "actuator");
+  EXPECT_EQ(deferred6_l, 0.0);
+  const problem::Case without = problem::load_case(file, {"constraints.actuator.enabled=false", "motion.tf=0.6"});
+  const SolveResult r_without = solve(without, load_case_model(without));
+  EXPECT_EQ(deferred6.x, r_without.x);
+  EXPECT_EQ(deferred6.iterations, r_without.iterations);
+  // A warm start from a neighbour's full result (its multipliers on every row).
+  const auto [warm, warm_l] = solved(0.45, "actuator", WarmStart{full6.x, full6.z_L, full6.z_U, full6.lambda});
+  EXPECT_NEAR(warm.energy, full.energy, 1e-6 * full.energy);
+}
+
 TEST(Solve, WarmStartFromANeighbourWithOtherRowsOrVariablesStillSolves) {
   // A study's nearest neighbour may have other constraint instants (other rows: its x is usable,
   // its multipliers are not) or another npj (other variables: nothing is usable).

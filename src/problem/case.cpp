@@ -170,8 +170,14 @@ void read_case(CaseReader& r, Case& c, const std::string& base_dir) {
   o.inertia_carry = solver.optional_number("inertia_carry", Range::closed(0.0, 1.0), "",
                                            "exact Hessian: the diagonal shift carried from one iteration's "
                                            "inertia correction to the next, times this after an iteration that "
-                                           "needed none (default 0.5; 0: Ipopt's inertia correction alone)")
-                        .value_or(0.5);
+                                           "needed none (default 0.7; 0: Ipopt's inertia correction alone)")
+                        .value_or(0.7);
+  // Written to the resolved table only when given, so the cases that leave it out keep their hash.
+  o.deferred_family = solver.optional_choice(
+      "deferred_family", "actuator", {"none", "actuator"},
+      "a family solved without at first: its rows are added, and the case solved again from there, only "
+      "when that optimum violates them at the constraint instants (the same optimum conditions; none: "
+      "every row from the start)");
   const std::string& file = r.file();
   o.ipopt_options = solver.text_map("ipopt", "raw Ipopt options (they override motopt's)",
                                     [&](const toml::node& v, const std::string& key) { return ipopt_option_text(file, v, key); });

@@ -60,7 +60,10 @@ struct SolverOptions {
   // The exact Hessian's diagonal carries the last iteration's total perturbation δ (ours plus Ipopt's
   // inertia correction), times this factor after an iteration that needed no correction; 0: Ipopt's
   // inertia correction alone (solver/ipopt_adapter.cpp).
-  double inertia_carry = 0.5;
+  double inertia_carry = 0.7;
+  // A path family left out of a first solve; its rows are added (and the case solved again from
+  // that optimum) only when the optimum violates them (at the constraint instants, where they are).
+  std::string deferred_family = "actuator";
   std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
 };
 

@@ -151,6 +151,49 @@ std::optional<WarmStart> usable_warm_start(const std::optional<WarmStart>& ws, i
   return WarmStart{ws->x, {}, {}, {}};
 }
 
+/// The case without its deferred family (solver.deferred_family), and where that family's rows
+/// sit among the full problem's rows (a family's rows are contiguous, and the others keep their
+/// order without it). Nothing when no family is deferred or the case does not use it.
+struct Deferral {
+  problem::Case reduced;
+  int first_row = 0, rows = 0;
+};
+
+std::optional<Deferral> deferral(const problem::Case& c, const problem::MotionProblem& full) {
+  if (c.solver.deferred_family == "none") return std::nullopt;
+  Deferral d{c};
+  auto& used = d.reduced.constraints;
+  const auto it = std::find_if(used.begin(), used.end(), [&](const problem::Case::UsedFamily& f) {
+    return c.solver.deferred_family == problem::constraint_registry()[f.registry_index].name;
+  });
+  if (it == used.end()) return std::nullopt;
+  used.erase(it);
+  d.first_row = -1;
+  for (int r = 0; r < full.num_constraints(); ++r)
+    if (c.solver.deferred_family == full.row_family(r)) {
+      if (d.first_row < 0) d.first_row = r;
+      else if (r != d.first_row + d.rows) throw std::logic_error("deferral: the family's rows are not contiguous");
+      ++d.rows;
+    }
+  if (d.rows == 0) return std::nullopt;
+  return d;
+}
+
+/// Multipliers of the full problem from the reduced one's (0 on the deferred rows), and back.
+std::vector<double> with_deferred_rows(const std::vector<double>& lambda, const Deferral& d) {
+  std::vector<double> full(lambda.begin(), lambda.begin() + d.first_row);
+  full.insert(full.end(), d.rows, 0.0);
+  full.insert(full.end(), lambda.begin() + d.first_row, lambda.end());
+  return full;
+}
+
+std::optional<WarmStart> without_deferred_rows(const std::optional<WarmStart>& ws, const Deferral& d, int m_full) {
+  if (!ws || static_cast<int>(ws->lambda.size()) != m_full) return ws;
+  WarmStart r = *ws;
+  r.lambda.erase(r.lambda.begin() + d.first_row, r.lambda.begin() + d.first_row + d.rows);
+  return r;
+}
+
 }  // namespace
 
 SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions& options_in) {
@@ -163,21 +206,62 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   SolveOptions options = options_in;
   options.warm_start = usable_warm_start(options_in.warm_start, result.n, result.m);
 
-  Ipopt::ApplicationReturnStatus status;
-  if (c.solver.hessian == "lbfgs" || c.solver.hessian == "exact") {
-    status = run_ipopt(c, problem, c.solver.hessian == "exact", c.solver.max_iter, c.solver.tol, options.warm_start, kMuInitNeighbour, options, result, t0);
-  } else {
+  // One solve of case cc on its problem from warm (the Hessian strategy of solver.hessian).
+  const auto run_case = [&](const problem::Case& cc, problem::MotionProblem& p, const std::optional<WarmStart>& warm) {
+    const std::optional<WarmStart> ws0 = usable_warm_start(warm, p.num_variables(), p.num_constraints());
+    if (c.solver.hessian == "lbfgs" || c.solver.hessian == "exact")
+      return run_ipopt(cc, p, c.solver.hessian == "exact", c.solver.max_iter - result.iterations, c.solver.tol, ws0,
+                       kMuInitNeighbour, options, result, t0);
     // Phase 1: L-BFGS, cheap iterations, to the neighbourhood of a solution; phase 2: the exact
     // Hessian from there (with the multipliers) to meet the optimality conditions.
-    status = run_ipopt(c, problem, false, std::min(c.solver.max_iter, c.solver.lbfgs_iterations), c.solver.tol, options.warm_start, kMuInitNeighbour, options,
-                       result, t0);
-    const bool phase1_done = status == Ipopt::Solve_Succeeded;
-    const bool have_iterate = static_cast<int>(result.x.size()) == result.n;
-    const bool stop = status == Ipopt::User_Requested_Stop;
+    Ipopt::ApplicationReturnStatus st = run_ipopt(
+        cc, p, false, std::min(c.solver.max_iter - result.iterations, c.solver.lbfgs_iterations), c.solver.tol, ws0,
+        kMuInitNeighbour, options, result, t0);
+    const bool phase1_done = st == Ipopt::Solve_Succeeded;
+    const bool have_iterate = static_cast<int>(result.x.size()) == p.num_variables();
+    const bool stop = st == Ipopt::User_Requested_Stop;
     if (!phase1_done && !stop && have_iterate && result.iterations < c.solver.max_iter) {
       WarmStart ws{result.x, result.z_L, result.z_U, result.lambda};
-      status = run_ipopt(c, problem, true, c.solver.max_iter - result.iterations, c.solver.tol, ws, kMuInitAfterLbfgs, options, result, t0);
+      st = run_ipopt(cc, p, true, c.solver.max_iter - result.iterations, c.solver.tol, ws, kMuInitAfterLbfgs, options,
+                     result, t0);
     }
+    return st;
+  };
+
+  Ipopt::ApplicationReturnStatus status;
+  double other_evaluations = 0.0, other_hessian = 0.0;
+  int other_hessian_count = 0, other_evaluation_count = 0;
+  const std::optional<Deferral> deferred = deferral(c, problem);
+  if (!deferred) {
+    status = run_case(c, problem, options.warm_start);
+  } else {
+    // The deferred family's rows are left out; at the reduced optimum they either hold (then it is
+    // the full problem's optimum, their multipliers 0) or the full problem is solved from there. A
+    // reduced solve that ends otherwise is followed by the full one from the start.
+    bool done = false;
+    {
+      problem::MotionProblem reduced(deferred->reduced, model);
+      status = run_case(deferred->reduced, reduced, without_deferred_rows(options.warm_start, *deferred, result.m));
+      other_evaluations = reduced.evaluation_seconds(), other_hessian = reduced.hessian_seconds();
+      other_hessian_count = reduced.hessian_count(), other_evaluation_count = reduced.evaluation_count();
+    }
+    const bool reduced_optimal = status == Ipopt::Solve_Succeeded && static_cast<int>(result.x.size()) == result.n;
+    if (reduced_optimal) {
+      result.lambda = with_deferred_rows(result.lambda, *deferred);
+      double worst = 0.0;
+      for (const problem::FamilyViolation& v : problem.violations(result.x.data(), c.solver.dense_check_rate))
+        if (v.family == c.solver.deferred_family) worst = v.at_instants;  // its rows, as the full problem has them
+      done = worst <= c.solver.constr_viol_tol;
+      if (!done && result.iterations < c.solver.max_iter)
+        status = run_ipopt(c, problem, c.solver.hessian != "lbfgs", c.solver.max_iter - result.iterations, c.solver.tol,
+                           WarmStart{result.x, result.z_L, result.z_U, result.lambda}, kMuInitAfterLbfgs, options,
+                           result, t0);
+    } else if (status != Ipopt::User_Requested_Stop && result.iterations < c.solver.max_iter) {
+      result.x.clear();
+      status = run_case(c, problem, options.warm_start);
+    }
+    if (static_cast<int>(result.lambda.size()) == result.m - deferred->rows)  // a reduced iterate, stopped
+      result.lambda = with_deferred_rows(result.lambda, *deferred);
   }
   // Ipopt's error statuses (−10 and below) leave no usable iterate.
   if (static_cast<int>(status) <= static_cast<int>(Ipopt::Not_Enough_Degrees_Of_Freedom))
@@ -186,10 +270,10 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   result.status_code = static_cast<int>(status);
   result.optimal = status == Ipopt::Solve_Succeeded;
 
-  result.time_evaluations = problem.evaluation_seconds();
-  result.time_hessian = problem.hessian_seconds();
-  result.hessian_evaluations = problem.hessian_count();
-  result.evaluations = problem.evaluation_count();
+  result.time_evaluations = problem.evaluation_seconds() + other_evaluations;
+  result.time_hessian = problem.hessian_seconds() + other_hessian;
+  result.hessian_evaluations = problem.hessian_count() + other_hessian_count;
+  result.evaluations = problem.evaluation_count() + other_evaluation_count;
   result.time_total = steady_seconds() - t0;
   result.time_ipopt = result.time_total - result.time_evaluations;
 
