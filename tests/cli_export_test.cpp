@@ -33,15 +33,7 @@ using test::shell_quote;
 using test::slurp;
 
 using test::lines_of;
-
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> cells;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, sep)) cells.push_back(cell);
-  if (!line.empty() && line.back() == sep) cells.push_back("");
-  return cells;
-}
+using test::split;
 
 class CliExportTest : public ::testing::Test {
  protected:

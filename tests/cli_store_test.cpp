@@ -39,7 +39,6 @@ using test::slurp;
 
 using test::lines_of;
 
-
 /// A fresh directory per test holding a database with one hand-made study of three cases: two
 /// done (one not optimal), one failed.
 class CliStoreTest : public ::testing::Test {

@@ -37,6 +37,17 @@ inline std::vector<std::string> lines_of(const std::string& text) {
   return lines;
 }
 
+/// The cells of one line split at `sep` (a CSV row at ',', a seqplay row at ' '); a trailing
+/// separator gives a last empty cell.
+inline std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> cells;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, sep)) cells.push_back(cell);
+  if (!line.empty() && line.back() == sep) cells.push_back("");
+  return cells;
+}
+
 /// A whole file's bytes ("" when it cannot be read).
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

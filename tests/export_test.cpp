@@ -50,16 +50,8 @@ std::vector<std::string> urdf_file_joint_order(const std::string& urdf) {
   return names;
 }
 
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> cells;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, sep)) cells.push_back(cell);
-  if (!line.empty() && line.back() == sep) cells.push_back("");
-  return cells;
-}
-
 using test::lines_of;
+using test::split;
 
 /// The rows of a seqplay file: whitespace-separated numbers, as hrpsys's interpolator::load reads them.
 std::vector<std::vector<double>> seqplay_rows(const std::string& text) {
