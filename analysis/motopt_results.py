@@ -198,9 +198,14 @@ def default_out_dir(db_path):
 
 
 def save(fig, out_dir, name):
-    os.makedirs(out_dir, exist_ok=True)
-    path = os.path.join(out_dir, name)
-    fig.savefig(path, dpi=120)
+    return save_as(fig, os.path.join(out_dir, name))
+
+
+def save_as(fig, path, dpi=120):
+    """Writes fig to path (its folder made when missing) and says so."""
+    if os.path.dirname(path):
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=dpi)
     print(f"wrote {path}")
     return path
 

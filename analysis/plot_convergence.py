@@ -174,11 +174,7 @@ def main():
         stem = "convergence_" + mr.safe_name(a.study or os.path.splitext(os.path.basename(a.db))[0])
         for s, n in df.outcome.value_counts().items():
             print(f"{s}: {n} case(s)")
-    out = a.out or os.path.join(mr.default_out_dir(a.db), stem + ".png")
-    if os.path.dirname(out):
-        os.makedirs(os.path.dirname(out), exist_ok=True)
-    fig.savefig(out, dpi=120)
-    print(f"wrote {out}")
+    mr.save_as(fig, a.out or os.path.join(mr.default_out_dir(a.db), stem + ".png"))
 
 
 if __name__ == "__main__":

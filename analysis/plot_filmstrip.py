@@ -131,12 +131,7 @@ def main():
     chars = int(fig.get_figwidth() * 13)  # ≈ characters per line at fontsize 9
     fig.suptitle("\n".join(textwrap.fill(line, chars) for line in title.split("\n")), fontsize=9)
     fig.tight_layout()
-    stem = f"filmstrip_{row['id']}.png"
-    out = a.out or os.path.join(mr.default_out_dir(a.db), stem)
-    if os.path.dirname(out):
-        os.makedirs(os.path.dirname(out), exist_ok=True)
-    fig.savefig(out, dpi=130)
-    print(f"wrote {out}")
+    mr.save_as(fig, a.out or os.path.join(mr.default_out_dir(a.db), f"filmstrip_{row['id']}.png"), dpi=130)
 
 
 if __name__ == "__main__":

@@ -200,11 +200,7 @@ def main():
         joints = pick_joints([c["df"] for c in cases])
     fig = draw(cases, joints)
     ids = "_".join(str(c["row"]["id"]) for c in cases)
-    out = a.out or os.path.join(mr.default_out_dir(a.db), f"motion_{ids}.png")
-    if os.path.dirname(out):
-        os.makedirs(os.path.dirname(out), exist_ok=True)
-    fig.savefig(out, dpi=120)
-    print(f"wrote {out}")
+    mr.save_as(fig, a.out or os.path.join(mr.default_out_dir(a.db), f"motion_{ids}.png"))
     for c in cases:
         pw, is_phi = power(c["df"])
         e = integral(c["df"]["t [s]"], pw)
