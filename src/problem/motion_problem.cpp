@@ -56,6 +56,8 @@ MotionProblem::Scratch::Scratch(int nq)
       Hv(Eigen::MatrixXd::Zero(nq, nq)),
       Hvjp(Eigen::MatrixXd::Zero(3 * nq, nq)),
       g_tf(Eigen::VectorXd::Zero(3 * nq)),
+      v_qd(Eigen::VectorXd::Zero(nq)),
+      v_qdd(Eigen::VectorXd::Zero(nq)),
       second_order(nq),
       moves(nq, 0) {
   dw.y.setZero(nq), dw.d2u.setZero(nq);
@@ -430,28 +432,25 @@ void MotionProblem::integral_row_gradient(const Row& r, double tf_now, Scratch& 
 }
 
 void MotionProblem::instant_state_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                           const double* lambda, Scratch& s, double* out) const {
+                                           const double* lambda, Scratch& s, double* out, double* tf_linear) const {
   const int nq = model_.nq;
   Eigen::Map<Eigen::VectorXd> g(out, 3 * nq);
   g.setZero();
-  if (sigma != 0.0 && criterion_->has_share(info(i))) criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
+  if (tf_linear) Eigen::Map<Eigen::VectorXd>(tf_linear, 3 * nq).setZero();
+  if (sigma != 0.0 && criterion_->has_share(info(i))) {
+    if (tf_linear && criterion_->shares_linear_in_tf()) {
+      criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, tf_linear);
+      g = Eigen::Map<const Eigen::VectorXd>(tf_linear, 3 * nq);
+    } else {
+      criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
+    }
+  }
   if (!lambda) return;  // the objective alone
   for_each_row_at(i, lambda, [&](const Row& row, double l) {
-    if (row.integral) integral_term(row)->add_share_gradient(info(i), st, tf_now, l, s.rows, out);
-    else add_row_state_gradient(row, st, l, s, out);
-  });
-}
-
-void MotionProblem::tf_linear_state_gradient(int i, InstantState& st, double tf_now, double sigma,
-                                             const double* lambda, Scratch& s, double* out) const {
-  Eigen::Map<Eigen::VectorXd>(out, 3 * model_.nq).setZero();
-  if (sigma != 0.0 && criterion_->shares_linear_in_tf() && criterion_->has_share(info(i)))
-    criterion_->add_share_gradient(info(i), st, tf_now, sigma, s.rows, out);
-  if (!lambda) return;
-  for_each_row_at(i, lambda, [&](const Row& row, double l) {
-    if (!row.integral) return;
+    if (!row.integral) return add_row_state_gradient(row, st, l, s, out);
     const Criterion& term = *integral_term(row);
-    if (term.shares_linear_in_tf()) term.add_share_gradient(info(i), st, tf_now, l, s.rows, out);
+    term.add_share_gradient(info(i), st, tf_now, l, s.rows, out);
+    if (tf_linear && term.shares_linear_in_tf()) term.add_share_gradient(info(i), st, tf_now, l, s.rows, tf_linear);
   });
 }
 
@@ -652,16 +651,16 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     if (tf_free) {
       auto g = hess_tf_g_.col(i);
       auto ds = hess_tf_ds_.col(i);
-      instant_state_gradient(i, base, tf0, sigma, lambda, s, s.g.data());
-      g = s.g;
-      tf_linear_state_gradient(i, base, tf0, sigma, lambda, s, s.g_tf.data());
-      // Hs v (v's q part is 0) + g¹/tf.
-      ds.noalias() = Hs.middleCols(nq, nq) * (-base.qd / tf0) + Hs.rightCols(nq) * (-2.0 * base.qdd / tf0);
+      instant_state_gradient(i, base, tf0, sigma, lambda, s, g.data(), s.g_tf.data());
+      // v = ∂s/∂tf: its q̇ and q̈ parts (its q part is 0).
+      s.v_qd = -base.qd / tf0, s.v_qdd = -2.0 * base.qdd / tf0;
+      // Hs v + g¹/tf.
+      ds.noalias() = Hs.middleCols(nq, nq) * s.v_qd + Hs.rightCols(nq) * s.v_qdd;
       ds += s.g_tf / tf0;
-      const double v_ds = ds.segment(nq, nq).dot(-base.qd / tf0) + ds.tail(nq).dot(-2.0 * base.qdd / tf0);
-      const double v_g1 = s.g_tf.segment(nq, nq).dot(-base.qd / tf0) + s.g_tf.tail(nq).dot(-2.0 * base.qdd / tf0);
-      const double g_dv = s.g.segment(nq, nq).dot(2.0 * base.qd) / (tf0 * tf0) +
-                          s.g.tail(nq).dot(6.0 * base.qdd) / (tf0 * tf0);
+      const double v_ds = ds.segment(nq, nq).dot(s.v_qd) + ds.tail(nq).dot(s.v_qdd);
+      const double v_g1 = s.g_tf.segment(nq, nq).dot(s.v_qd) + s.g_tf.tail(nq).dot(s.v_qdd);
+      const double g_dv = g.segment(nq, nq).dot(2.0 * base.qd) / (tf0 * tf0) +
+                          g.tail(nq).dot(6.0 * base.qdd) / (tf0 * tf0);
       hess_tf_tt_[i] = v_ds + v_g1 / tf0 + g_dv;
     }
   }

@@ -170,14 +170,12 @@ class MotionProblem {
   // 3nq × instants; and ∂²ℓ_i/∂tf² (through s and explicit).
   Eigen::MatrixXd hess_tf_ds_, hess_tf_g_;
   Eigen::VectorXd hess_tf_tt_;
-  /// The part of instant i's state gradient from shares that are tf times a function of the state
-  /// (the criterion's and the integral rows', Criterion::shares_linear_in_tf), 3 nq values into out.
-  void tf_linear_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
-                                double* out) const;
   /// ∂ℓ_i/∂(q, q̇, q̈) (3 nq values into out) of instant i's share ℓ_i of σ f + Σ λ g, the criterion's
-  /// share at i and the rows at i; `lambda` null: the criterion's share only.
+  /// share at i and the rows at i; `lambda` null: the criterion's share only. `tf_linear` (3 nq
+  /// values, optional): the part of it from shares that are tf times a function of the state (the
+  /// criterion's and the integral rows', Criterion::shares_linear_in_tf).
   void instant_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
-                              double* out) const;
+                              double* out, double* tf_linear = nullptr) const;
   /// ℓ_i's dependence on u and W (DynamicsWeights) from the criterion and the kDynamics rows.
   void instant_dynamics_weights(int i, const InstantState& st, double tf, double sigma, const double* lambda,
                                 DynamicsWeights& out) const;
@@ -192,7 +190,8 @@ class MotionProblem {
     Eigen::VectorXd g0, g1;                  // Hessian: kinematic state gradients at the instant and at a moved q, 3nq
     Eigen::MatrixXd J, JtD, Hv;              // Hessian: ∂(u, W)/∂(q, q̇, q̈), Jᵀ diag(∂²ℓ/∂(u, W)²), velocity_hessian
     Eigen::MatrixXd Hvjp;                    // Hessian: rnea_vjp_q_jacobian's q columns, 3nq × nq
-    Eigen::VectorXd g_tf;                    // Hessian: tf_linear_state_gradient, 3nq
+    Eigen::VectorXd g_tf;                    // Hessian: instant_state_gradient's tf-linear part, 3nq
+    Eigen::VectorXd v_qd, v_qdd;             // Hessian: ∂q̇/∂tf, ∂q̈/∂tf at the instant, nq each
     DynamicsWeights dw;                      // Hessian: the weights at the instant
     dynamics::SecondOrderWorkspace second_order;  // Hessian: rnea_vjp_q_jacobian's
     std::vector<char> moves;                 // Hessian: per joint, whether a kinematic row depends on it
