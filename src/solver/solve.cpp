@@ -229,30 +229,27 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   };
 
   Ipopt::ApplicationReturnStatus status;
-  double other_evaluations = 0.0, other_hessian = 0.0;
-  int other_hessian_count = 0, other_evaluation_count = 0;
   const std::optional<Deferral> deferred = deferral(c, problem);
+  std::optional<problem::MotionProblem> reduced;  // the case without the deferred family
   if (!deferred) {
     status = run_case(c, problem, options.warm_start);
   } else {
     // The deferred family's rows are left out; at the reduced optimum they either hold (then it is
     // the full problem's optimum, their multipliers 0) or the full problem is solved from there. A
     // reduced solve that ends otherwise is followed by the full one from the start.
-    bool done = false;
-    {
-      problem::MotionProblem reduced(deferred->reduced, model);
-      status = run_case(deferred->reduced, reduced, without_deferred_rows(options.warm_start, *deferred, result.m));
-      other_evaluations = reduced.evaluation_seconds(), other_hessian = reduced.hessian_seconds();
-      other_hessian_count = reduced.hessian_count(), other_evaluation_count = reduced.evaluation_count();
-    }
+    reduced.emplace(deferred->reduced, model);
+    status = run_case(deferred->reduced, *reduced, without_deferred_rows(options.warm_start, *deferred, result.m));
     const bool reduced_optimal = status == Ipopt::Solve_Succeeded && static_cast<int>(result.x.size()) == result.n;
     if (reduced_optimal) {
       result.lambda = with_deferred_rows(result.lambda, *deferred);
+      // The deferred rows at x, as the full problem has them.
+      std::vector<double> g(result.m), g_lo(result.m), g_hi(result.m);
+      problem.constraints(result.x.data(), g.data());
+      problem.constraint_bounds(g_lo.data(), g_hi.data());
       double worst = 0.0;
-      for (const problem::FamilyViolation& v : problem.violations(result.x.data(), c.solver.dense_check_rate))
-        if (v.family == c.solver.deferred_family) worst = v.at_instants;  // its rows, as the full problem has them
-      done = worst <= c.solver.constr_viol_tol;
-      if (!done && result.iterations < c.solver.max_iter)
+      for (int r = deferred->first_row; r < deferred->first_row + deferred->rows; ++r)
+        worst = std::max({worst, g[r] - g_hi[r], g_lo[r] - g[r]});
+      if (worst > c.solver.constr_viol_tol && result.iterations < c.solver.max_iter)
         status = run_ipopt(c, problem, c.solver.hessian != "lbfgs", c.solver.max_iter - result.iterations, c.solver.tol,
                            WarmStart{result.x, result.z_L, result.z_U, result.lambda}, kMuInitAfterLbfgs, options,
                            result, t0);
@@ -270,10 +267,12 @@ SolveResult solve(const problem::Case& c, const Model& model, const SolveOptions
   result.status_code = static_cast<int>(status);
   result.optimal = status == Ipopt::Solve_Succeeded;
 
-  result.time_evaluations = problem.evaluation_seconds() + other_evaluations;
-  result.time_hessian = problem.hessian_seconds() + other_hessian;
-  result.hessian_evaluations = problem.hessian_count() + other_hessian_count;
-  result.evaluations = problem.evaluation_count() + other_evaluation_count;
+  // Both problems' evaluations when a family was deferred.
+  const auto both = [&](auto of) { return of(problem) + (reduced ? of(*reduced) : 0); };
+  result.time_evaluations = both([](const problem::MotionProblem& p) { return p.evaluation_seconds(); });
+  result.time_hessian = both([](const problem::MotionProblem& p) { return p.hessian_seconds(); });
+  result.hessian_evaluations = both([](const problem::MotionProblem& p) { return p.hessian_count(); });
+  result.evaluations = both([](const problem::MotionProblem& p) { return p.evaluation_count(); });
   result.time_total = steady_seconds() - t0;
   result.time_ipopt = result.time_total - result.time_evaluations;
 
