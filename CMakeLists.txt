@@ -22,6 +22,10 @@ find_package(SQLite3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 # Ipopt 3.11 ships no CMake config; pkg-config gives /usr/include/coin.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# SCOTCH, which orders MUMPS's KKT matrix (mumps_pivot_order 3): motopt restarts its random generator
+# before each Ipopt run (src/solver/solve.cpp). The same libscotch-7.0.so that MUMPS loads.
+find_path(SCOTCH_INCLUDE_DIR scotch.h PATH_SUFFIXES scotch REQUIRED)
+find_library(SCOTCH_LIBRARY scotch REQUIRED)
 # The strict URDF check (src/model/urdf_check.cpp); urdfdom itself parses with TinyXML 1.
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 # Boost.Random (the study samplers' generators and Sobol sequence) and Boost.Tokenizer (CSV), headers only.
@@ -92,8 +96,9 @@ add_library(motopt_lib STATIC ${MOTOPT_LIB_SOURCES})
 target_include_directories(motopt_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(motopt_lib PUBLIC Eigen3::Eigen ${urdfdom_LIBRARIES} tomlplusplus::tomlplusplus
                       OpenMP::OpenMP_CXX SQLite::SQLite3 PkgConfig::IPOPT PkgConfig::TINYXML2 nlohmann_json::nlohmann_json xxhash Boost::headers
-                      yaml-cpp)
+                      yaml-cpp ${SCOTCH_LIBRARY})
 target_include_directories(motopt_lib PUBLIC ${urdfdom_INCLUDE_DIRS})
+target_include_directories(motopt_lib PRIVATE ${SCOTCH_INCLUDE_DIR})
 # EIGEN_DONT_PARALLELIZE: with OpenMP on, Eigen would run its matrix products on all cores by
 # itself; motopt chooses its threads (solver.threads, the runner's jobs), and Eigen's own threads
 # made two concurrent one-thread solves 10× slower (busy-waiting OpenMP teams on 2 cores).

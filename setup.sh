@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 mode=${1:-run}
 
-PKGS=(build-essential cmake pkg-config git libeigen3-dev coinor-libipopt-dev liburdfdom-dev libtinyxml2-dev
+PKGS=(build-essential cmake pkg-config git libeigen3-dev coinor-libipopt-dev libscotch-dev liburdfdom-dev libtinyxml2-dev
       libsqlite3-dev sqlite3 libcli11-dev nlohmann-json3-dev libxxhash-dev libtomlplusplus-dev libopenblas0-serial
       libboost-dev libyaml-cpp-dev liborocos-kdl-dev libkdl-parser-dev libgtest-dev libbenchmark-dev
       openmpi-bin libopenmpi-dev python3-matplotlib python3-numpy python3-pandas bc)

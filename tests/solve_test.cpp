@@ -254,6 +254,17 @@ TEST(Solve, KickWithAndWithoutKneeBendConvergesToOptimalSolutionFound) {
               k.bent.iterations, k.bent.time_total, k.straight.energy, k.straight.iterations, k.straight.time_total);
 }
 
+TEST(Solve, ASolveAfterOthersInOneProcessIsBitwiseItsFirst) {
+  // MUMPS orders with SCOTCH, whose random state would otherwise carry over from the two solves of
+  // kick_outcome() (the kick solved three times in one process took 107, 166 and 115 iterations).
+  const auto& k = kick_outcome();
+  const problem::Case bent = problem::load_case(src("studies/kick.toml"));
+  const SolveResult again = solve(bent, load_case_model(bent));
+  EXPECT_EQ(again.iterations, k.bent.iterations);
+  EXPECT_EQ(again.x, k.bent.x);
+  EXPECT_EQ(again.lambda, k.bent.lambda);
+}
+
 TEST(Solve, KickDenseCheckShowsSmallViolationsBetweenInstants) {
   const auto& k = kick_outcome();
   for (const SolveResult* r : {&k.bent, &k.straight}) {

@@ -5,9 +5,13 @@
 #include <filesystem>
 #include <limits>
 
+#include <cstdint>
+#include <cstdio>
+
 #include <IpIpoptApplication.hpp>
 #include <IpRegOptions.hpp>
 #include <IpSolveStatistics.hpp>
+#include <scotch.h>
 
 #include "model/errors.hpp"
 #include "solver/ipopt_adapter.hpp"
@@ -133,6 +137,9 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   phase.warm_start = warm;
   const int offset = result.log.empty() ? 0 : result.log.back().iter + 1;
   Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0, c.solver.inertia_carry);
+  // SCOTCH's random generator lives as long as the process: restarted, every Ipopt run orders its
+  // KKT matrix as a fresh process's first run does, so a solve is the same in any process.
+  SCOTCH_randomReset();
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats))
     result.iterations += stats->IterationCount();
