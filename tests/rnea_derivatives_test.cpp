@@ -1,6 +1,9 @@
 // Analytic RNEA derivatives against central finite differences, on every robot and root.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <random>
 
 #include "dynamics/rnea.hpp"
@@ -117,6 +120,37 @@ TEST_P(RneaDerivatives, VelocityHessianMatchesDifferencesOfTheVelocityGradient) 
         ASSERT_NEAR(H(i, j), ref(i, j), kFdRelTol * scale)
             << "(" << model.joint_names[i] << ", " << model.joint_names[j] << ") state " << s;
   }
+}
+
+// FrictionCurvature::kConvex: the exact q̇–q̇ block less the negative part of y_j u_f,j''(q̇_j) on
+// the diagonal, u_f'' from second differences of the friction torque u_f(v) = (2 ud/π) atan(cr v) + uv v.
+TEST_P(RneaDerivatives, ConvexFrictionCurvatureDropsOnlyTheFrictionsNegativeCurvature) {
+  const Model model = load_param_model(GetParam());
+  const JointFriction fr = test::friction_on_every_joint(model);
+  Data d(model);
+  std::mt19937 rng(9);
+  int dropped = 0;
+  for (int s = 0; s < 5; ++s) {
+    const auto st = test::random_state(model, rng);
+    const auto [y, z] = test::random_weights(model, rng);
+    dynamics::rnea(model, d, fr, st.q, st.qd, st.qdd);
+    Eigen::MatrixXd exact(model.nq, model.nq), convex(model.nq, model.nq);
+    dynamics::velocity_hessian(model, d, fr, st.qd, y, z, exact);
+    dynamics::velocity_hessian(model, d, fr, st.qd, y, z, convex, dynamics::FrictionCurvature::kConvex);
+    for (int k = 0; k < model.nq; ++k) {
+      auto u_f = [&](double v) { return (2.0 * fr.ud[k] / std::numbers::pi) * std::atan(fr.cr * v) + fr.uv[k] * v; };
+      const double h = 1e-4 / fr.cr, v = st.qd[k];
+      const double curvature = y[k] * (u_f(v + h) - 2.0 * u_f(v) + u_f(v - h)) / (h * h);
+      const double scale = std::max(1.0, std::abs(curvature));
+      EXPECT_NEAR(convex(k, k) - exact(k, k), std::max(0.0, -curvature), 1e-4 * scale) << model.joint_names[k];
+      if (curvature < -1e-3) ++dropped;
+      for (int j = 0; j < model.nq; ++j)
+        if (j != k) {
+          ASSERT_EQ(convex(k, j), exact(k, j)) << "(" << model.joint_names[k] << ", " << model.joint_names[j] << ")";
+        }
+    }
+  }
+  EXPECT_GT(dropped, 0) << "no state on the concave side of the friction: the test checks nothing";
 }
 
 /// velocity_hessian (subtree sums) against the former per-body loop over chain pairs, to rounding.

@@ -66,7 +66,7 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
   };
   SolveOptions o;
   SolveResult r;
-  IpoptAdapter plain(p, o, r, true, 0, 0.0, 0.0);
+  IpoptAdapter plain(p, o, r, true, 0, 0.0, 0.0, false);
   const std::vector<double> exact = hessian_after(plain, {0.0, 0.3, 0.2});  // no carry: the problem's Hessian
   std::vector<double> direct(nnz);
   p.lagrangian_hessian(x.data(), 0.7, lambda.data(), direct.data());
@@ -79,21 +79,55 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
       {{0.9, 0.3, 0.0, 0.2}, 0.3 * 0.5 + 0.2},
       {{0.9, 0.3, 0.0, 0.2, 0.0}, (0.3 * 0.5 + 0.2) * 0.5}};
   for (const auto& [regularizations, carried] : cases) {
-    IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5);
+    IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5, false);
     const std::vector<double> h = hessian_after(a, regularizations);
     for (int e = 0; e < nnz; ++e)
       ASSERT_EQ(h[e], rows[e] == cols[e] ? exact[e] + carried : exact[e])
           << "entry (" << rows[e] << ", " << cols[e] << ") after " << regularizations.size() << " iterations";
   }
-  IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5);
+  IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5, false);
   EXPECT_EQ(hessian_after(a, {0.9, 0.3}, true), exact) << "a correction carried below μ = 1e-4";
-  IpoptAdapter b(p, o, r, true, 0, 0.0, 0.5);
+  IpoptAdapter b(p, o, r, true, 0, 0.0, 0.5, false);
   b.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
   b.intermediate_callback(Ipopt::RegularMode, 1, 0, 0, 0, 1e-2, 0, 0.3, 0, 0, 0, nullptr, nullptr);
   b.intermediate_callback(Ipopt::RestorationPhaseMode, 2, 0, 0, 0, 1e-2, 0, 0.3, 0, 0, 0, nullptr, nullptr);
   std::vector<double> h(nnz);
   b.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, h.data());
   EXPECT_EQ(h, exact) << "a correction carried into the restoration phase";
+}
+
+TEST(IpoptAdapter, UsesTheConvexFrictionCurvatureWhileMuIsLargeAndOutsideRestoration) {
+  const problem::Case c = problem::load_case(src("studies/kick.toml"), {"motion.npj=7", "discretization.constraint_instants=5",
+                                                                        "discretization.integration_points=9"});
+  const Model model = load_case_model(c);
+  problem::MotionProblem p(c, model);
+  const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_hessian_nonzeros();
+  std::vector<double> x(n), lambda(m);
+  p.initial_point(x.data());
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i + 1 < n; ++i) x[i] += 0.3 * u(rng);  // a moving motion: q̇ ≠ 0 at the instants
+  for (double& l : lambda) l = u(rng);
+  std::vector<double> exact(nnz), convex(nnz);
+  p.lagrangian_hessian(x.data(), 0.7, lambda.data(), exact.data());
+  p.lagrangian_hessian(x.data(), 0.7, lambda.data(), convex.data(), dynamics::FrictionCurvature::kConvex);
+  ASSERT_NE(exact, convex) << "no friction on its concave side at this x: the test checks nothing";
+  std::vector<Ipopt::Index> rows(nnz), cols(nnz);
+  SolveOptions o;
+  SolveResult r;
+  auto hessian_at = [&](IpoptAdapter& a, Ipopt::AlgorithmMode mode, double mu) {
+    std::vector<double> h(nnz);
+    a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
+    a.intermediate_callback(mode, 1, 0, 0, 0, mu, 0, 0, 0, 0, 0, nullptr, nullptr);
+    a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, h.data());
+    return h;
+  };
+  IpoptAdapter early(p, o, r, true, 0, 0.0, 0.0, true);
+  EXPECT_EQ(hessian_at(early, Ipopt::RegularMode, 1e-2), convex) << "μ = 1e-2";
+  EXPECT_EQ(hessian_at(early, Ipopt::RegularMode, 1e-5), exact) << "μ = 1e-5";
+  EXPECT_EQ(hessian_at(early, Ipopt::RestorationPhaseMode, 1e-2), exact) << "restoration";
+  IpoptAdapter off(p, o, r, true, 0, 0.0, 0.0, false);
+  EXPECT_EQ(hessian_at(off, Ipopt::RegularMode, 1e-2), exact) << "friction_curvature = exact";
 }
 
 // solver.deferred_family: the swing arm with its actuator rows, where they are active (tf 0.45 s)

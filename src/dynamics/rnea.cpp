@@ -1,7 +1,7 @@
 #include "dynamics/rnea.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <numbers>
 #include <stdexcept>
 
@@ -289,7 +289,7 @@ void rnea_vjp(const Model& model, Data& d, const JointFriction& fr, const Eigen:
 
 void velocity_hessian(const Model& model, Data& d, const JointFriction& fr,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
-                      const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out) {
+                      const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out, FrictionCurvature friction_curvature) {
   out.setZero();
   std::vector<Vector6>& Y = d.scratch.Y;      // per body: Y_i
   std::vector<Vector6>& Gamma = d.scratch.h;  // Γ_k = Σ_{i ⪰ k} I_i Y_i
@@ -320,7 +320,8 @@ void velocity_hessian(const Model& model, Data& d, const JointFriction& fr,
   // eq. (12): d²/dq̇² of (2 ud/π) atan(cr q̇) (the viscous term is linear).
   for (int k = 0; k < model.nq; ++k) {
     const double x = fr.cr * qd[k];
-    out(k, k) -= y[k] * (4.0 * fr.ud[k] / std::numbers::pi) * fr.cr * fr.cr * x / ((1.0 + x * x) * (1.0 + x * x));
+    const double curvature = -y[k] * (4.0 * fr.ud[k] / std::numbers::pi) * fr.cr * fr.cr * x / ((1.0 + x * x) * (1.0 + x * x));
+    out(k, k) += friction_curvature == FrictionCurvature::kConvex ? std::max(curvature, 0.0) : curvature;
   }
 }
 

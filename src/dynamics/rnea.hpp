@@ -79,9 +79,14 @@ void rnea_vjp(const Model& model, Data& data, const JointFriction& friction,
 ///   ∂²/∂q̇_m∂q̇_k = S_m · (S_k ×* Γ_k − N_k S_k)  (m ≼ k; S_k × S_k = 0),
 /// Γ_k = Σ_{i ⪰ k} I_i Y_i, N_k = Σ_{i ⪰ k} (C_i + C_iᵀ), summed leaves first: O(nq · depth) dot
 /// products. Writes every entry of `out`. Uses data.scratch (Y, h, N); changes nothing else in data.
+/// `FrictionCurvature::kConvex` keeps only the nonnegative part of each y_j u_f,j'' (the friction's
+/// atan is concave in q̇_j for q̇_j > 0 and convex below): the curvature of a convex model of the
+/// friction terms, which an optimizer may use where it wants descent more than Newton's step.
+enum class FrictionCurvature { kExact, kConvex };
 void velocity_hessian(const Model& model, Data& data, const JointFriction& friction,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& y,
-                      const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out);
+                      const Vector6& z, Eigen::Ref<Eigen::MatrixXd> out,
+                      FrictionCurvature friction_curvature = FrictionCurvature::kExact);
 
 /// Pose of a URDF link frame in W, after forward_kinematics.
 Pose link_pose(const Model& model, const Data& data, int link);

@@ -178,6 +178,12 @@ void read_case(CaseReader& r, Case& c, const std::string& base_dir) {
       "a family solved without at first: its rows are added, and the case solved again from there, only "
       "when that optimum violates them at the constraint instants (the same optimum conditions; none: "
       "every row from the start)");
+  // Written to the resolved table only when given, so the cases that leave it out keep their hash.
+  o.friction_curvature = solver.optional_choice(
+      "friction_curvature", "convex_early", {"convex_early", "exact"},
+      "exact Hessian: the friction's curvature in q̇ (y_j times the second derivative of eq. 12's atan, "
+      "negative where y_j q̇_j > 0). convex_early: only its nonnegative part while μ ≥ 1e-4 outside "
+      "restoration, the exact one afterwards; exact: the exact one throughout");
   const std::string& file = r.file();
   o.ipopt_options = solver.text_map("ipopt", "raw Ipopt options (they override motopt's)",
                                     [&](const toml::node& v, const std::string& key) { return ipopt_option_text(file, v, key); });

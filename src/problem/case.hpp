@@ -64,6 +64,9 @@ struct SolverOptions {
   // A path family left out of a first solve; its rows are added (and the case solved again from
   // that optimum) only when the optimum violates them (at the constraint instants, where they are).
   std::string deferred_family = "actuator";
+  // The friction's curvature in the exact Hessian: "convex_early" keeps only its nonnegative part
+  // while μ ≥ 1e-4 (outside restoration), "exact" never does (solver/ipopt_adapter.cpp).
+  std::string friction_curvature = "convex_early";
   std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
 };
 

@@ -548,7 +548,8 @@ int MotionProblem::kinematic_directions(int i, double sigma, const double* lambd
   return static_cast<int>(s.directions.size());
 }
 
-void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values) {
+void MotionProblem::lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values,
+                                       dynamics::FrictionCurvature friction_curvature) {
   const int count = static_cast<int>(instants_.size()), np = spline_.num_params(), nq = model_.nq;
   const int threads = threads_;  // hess_states_ and scratch_ hold one element per thread
   ensure(x, true);
@@ -643,7 +644,7 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
       V.bottomLeftCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;  // symmetric
       V.topRightCorner(nq, nq) += dw.u_qd * dd.dtau_dqdd;
     }
-    dynamics::velocity_hessian(model_, base.data, friction_, base.qd, dw.y, dw.z, Hv);
+    dynamics::velocity_hessian(model_, base.data, friction_, base.qd, dw.y, dw.z, Hv, friction_curvature);
     V.topLeftCorner(nq, nq) += Hv;
     for (int r = 0; r < nq; ++r)  // symmetrize the q–q block (its differenced part)
       for (int c = 0; c < r; ++c) Hs(r, c) = Hs(c, r) = 0.5 * (Hs(r, c) + Hs(c, r));

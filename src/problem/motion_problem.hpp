@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "dynamics/data.hpp"
+#include "dynamics/rnea.hpp"
 #include "dynamics/rnea_second_order.hpp"
 #include "model/model.hpp"
 #include "problem/case.hpp"
@@ -75,11 +76,13 @@ class MotionProblem {
   void jacobian(const double* x, double* values);
 
   /// Lower triangle (row ≥ col, row-major order: (0,0), (1,0), (1,1), (2,0), …) of the Hessian of
-  /// the Lagrangian σ f + Σ λ_r g_r, symmetrized; n(n+1)/2 values. Per instant in state space:
-  /// forward differences of the analytic state gradient along q (incremental RNEA derivatives,
-  /// contracted in O(nq)), the q̇ and q̈ blocks in closed form; the tf column by one forward
-  /// difference (derivation in the .cpp).
-  void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values);
+  /// the Lagrangian σ f + Σ λ_r g_r, symmetrized; n(n+1)/2 values. Per instant in state space: the
+  /// q columns through u and W by the second-order RNEA, the kinematic rows' by differences of their
+  /// gradient along q, the q̇ and q̈ blocks and the tf column in closed form (src/problem/README.md
+  /// §9). `friction_curvature` kConvex: only the nonnegative part of the friction's curvature in q̇
+  /// (dynamics::velocity_hessian), the Hessian of a convex model of the friction terms.
+  void lagrangian_hessian(const double* x, double sigma, const double* lambda, double* values,
+                          dynamics::FrictionCurvature friction_curvature = dynamics::FrictionCurvature::kExact);
   int num_hessian_nonzeros() const { return n_ * (n_ + 1) / 2; }
   /// Row and column of each value lagrangian_hessian writes (the same index map fills both).
   void hessian_structure(int* rows, int* cols) const;

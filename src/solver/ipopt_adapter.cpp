@@ -7,7 +7,9 @@
 
 namespace motopt::solver {
 namespace {
-constexpr double kCarryMinMu = 1e-4;  // the barrier parameter below which no inertia correction is carried
+// The barrier parameter below which no inertia correction is carried and the friction's curvature
+// is exact: the early phase ends there.
+constexpr double kCarryMinMu = 1e-4;
 
 bool all_finite(const double* v, int n) {
   return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
@@ -15,9 +17,11 @@ bool all_finite(const double* v, int n) {
 }  // namespace
 
 IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result,
-                           bool exact_hessian, int iteration_offset, double t0, double inertia_carry)
+                           bool exact_hessian, int iteration_offset, double t0, double inertia_carry,
+                           bool convex_friction_early)
     : problem_(problem), options_(options), result_(result), t0_(t0), exact_hessian_(exact_hessian),
-      iteration_offset_(iteration_offset), inertia_carry_(exact_hessian ? inertia_carry : 0.0) {}
+      iteration_offset_(iteration_offset), inertia_carry_(exact_hessian ? inertia_carry : 0.0),
+      convex_friction_early_(exact_hessian && convex_friction_early) {}
 
 double IpoptAdapter::seconds_since_start() const { return steady_seconds() - t0_; }
 
@@ -98,7 +102,12 @@ bool IpoptAdapter::eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Num
       if (iRow[e] == jCol[e]) hessian_diagonal_.push_back(e);
     return true;
   }
-  problem_.lagrangian_hessian(x, obj_factor, lambda, values);
+  // Early (μ ≥ 1e-4), the friction's atan contributes only its nonnegative curvature: its concave
+  // side (y_j q̇_j > 0) is negative curvature that an inertia correction δ·I would cover by
+  // shortening the step in every direction. Near the optimum (μ < 1e-4), Newton's own step.
+  problem_.lagrangian_hessian(x, obj_factor, lambda, values,
+                              convex_friction_now_ ? dynamics::FrictionCurvature::kConvex
+                                                   : dynamics::FrictionCurvature::kExact);
   // Ipopt 3.11 factorizes with δ = 0 first and then with growing δ·I until the KKT matrix has the
   // right inertia; the kick's Hessian is indefinite at most iterates, so that costs several
   // factorizations an iteration. Starting from the δ that worked last makes the first one succeed
@@ -122,6 +131,7 @@ bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index
     if (carried_shift_ < 1e-20 || mu < kCarryMinMu || mode == Ipopt::RestorationPhaseMode)
       carried_shift_ = 0.0;  // 1e-20: Ipopt's min_hessian_perturbation
   }
+  convex_friction_now_ = convex_friction_early_ && mu >= kCarryMinMu && mode != Ipopt::RestorationPhaseMode;
   IterationLog it{iter + iteration_offset_, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
                   seconds_since_start()};
   result_.log.push_back(it);

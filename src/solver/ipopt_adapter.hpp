@@ -16,8 +16,10 @@ class IpoptAdapter : public Ipopt::TNLP {
   /// `exact_hessian`: provide the Lagrangian Hessian (MotionProblem::lagrangian_hessian) instead of L-BFGS.
   /// `t0`: steady-clock seconds at the start of the whole solve (iteration log times).
   /// `inertia_carry`: the factor of the carried inertia correction (eval_h), 0 for none.
+  /// `convex_friction_early`: while μ ≥ 1e-4 outside restoration, the Hessian with only the
+  /// nonnegative part of the friction's curvature (MotionProblem::lagrangian_hessian's kConvex).
   IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result, bool exact_hessian,
-               int iteration_offset, double t0, double inertia_carry);
+               int iteration_offset, double t0, double inertia_carry, bool convex_friction_early);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override;
@@ -56,6 +58,8 @@ class IpoptAdapter : public Ipopt::TNLP {
   double inertia_carry_;
   std::vector<int> hessian_diagonal_;  // the entries (r, r) among the Hessian's values
   double carried_shift_ = 0.0;         // δ_carried, added to the Hessian's diagonal
+  bool convex_friction_early_;
+  bool convex_friction_now_ = false;   // this iterate is in the early phase (set by intermediate_callback)
 };
 
 }  // namespace motopt::solver

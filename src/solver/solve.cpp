@@ -136,7 +136,8 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   SolveOptions phase = options;
   phase.warm_start = warm;
   const int offset = result.log.empty() ? 0 : result.log.back().iter + 1;
-  Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0, c.solver.inertia_carry);
+  Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0, c.solver.inertia_carry,
+                                                       c.solver.friction_curvature == "convex_early");
   // SCOTCH's random generator lives as long as the process: restarted, every Ipopt run orders its
   // KKT matrix as a fresh process's first run does, so a solve is the same in any process.
   SCOTCH_randomReset();
