@@ -115,6 +115,10 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   // basins of the barrier problem (fewer iterations over the cold kicks and the sweeps).
   o.SetIntegerValue("mumps_pivot_order", 3);
   o.SetIntegerValue("max_soc", 1);
+  // README, "Measured": Ipopt's own inertia correction, once the friction's exact curvature returns
+  // (μ < 1e-4), starts large and shrinks by this factor per iteration (Ipopt's 1/3): each iteration
+  // it is larger than needed shortens the step.
+  o.SetNumericValue("perturb_dec_fact", 0.1);
   o.SetNumericValue("tol", tol);
   o.SetNumericValue("constr_viol_tol", c.solver.constr_viol_tol);
   o.SetNumericValue("acceptable_tol", c.solver.acceptable_tol);
