@@ -39,17 +39,30 @@ TEST(Solve, RotorRestToRestConvergesToTheContinuousOptimumFromAbove) {
   EXPECT_LT(previous_error, 0.06 * exact);
 }
 
+// The coarse kick of the adapter tests (npj 7, 5 instants, 9 points) at its initial point moved by
+// x_spread · U(−1, 1) on every spline parameter, with multipliers U(−1, 1).
+struct CoarseKick {
+  problem::Case c = problem::load_case(src("studies/kick.toml"), {"motion.npj=7", "discretization.constraint_instants=5",
+                                                                  "discretization.integration_points=9"});
+  Model model = load_case_model(c);
+  problem::MotionProblem p{c, model};
+  int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_hessian_nonzeros();
+  std::vector<double> x = std::vector<double>(n), lambda = std::vector<double>(m);
+  CoarseKick(unsigned seed, double x_spread) {
+    p.initial_point(x.data());
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    if (x_spread > 0.0)
+      for (int i = 0; i + 1 < n; ++i) x[i] += x_spread * u(rng);
+    for (double& l : lambda) l = u(rng);
+  }
+};
+
 TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay) {
-  const problem::Case c = problem::load_case(src("studies/kick.toml"), {"motion.npj=7", "discretization.constraint_instants=5",
-                                                                        "discretization.integration_points=9"});
-  const Model model = load_case_model(c);
-  problem::MotionProblem p(c, model);
-  const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_hessian_nonzeros();
-  std::vector<double> x(n), lambda(m);
-  p.initial_point(x.data());
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (double& l : lambda) l = u(rng);
+  CoarseKick k(5, 0.0);
+  problem::MotionProblem& p = k.p;
+  const int n = k.n, m = k.m, nnz = k.nnz;
+  std::vector<double>& x = k.x, &lambda = k.lambda;
   std::vector<Ipopt::Index> rows(nnz), cols(nnz);
   // Iterations at μ = 1e-2, then optionally one at μ = 1e-5 (below which nothing is carried).
   auto hessian_after = [&](IpoptAdapter& a, const std::vector<double>& regularizations, bool small_mu = false) {
@@ -97,17 +110,10 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
 }
 
 TEST(IpoptAdapter, UsesTheConvexFrictionCurvatureWhileMuIsLargeAndOutsideRestoration) {
-  const problem::Case c = problem::load_case(src("studies/kick.toml"), {"motion.npj=7", "discretization.constraint_instants=5",
-                                                                        "discretization.integration_points=9"});
-  const Model model = load_case_model(c);
-  problem::MotionProblem p(c, model);
-  const int n = p.num_variables(), m = p.num_constraints(), nnz = p.num_hessian_nonzeros();
-  std::vector<double> x(n), lambda(m);
-  p.initial_point(x.data());
-  std::mt19937 rng(6);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int i = 0; i + 1 < n; ++i) x[i] += 0.3 * u(rng);  // a moving motion: q̇ ≠ 0 at the instants
-  for (double& l : lambda) l = u(rng);
+  CoarseKick k(6, 0.3);  // a moving motion: q̇ ≠ 0 at the instants
+  problem::MotionProblem& p = k.p;
+  const int n = k.n, m = k.m, nnz = k.nnz;
+  std::vector<double>& x = k.x, &lambda = k.lambda;
   std::vector<double> exact(nnz), convex(nnz);
   p.lagrangian_hessian(x.data(), 0.7, lambda.data(), exact.data());
   p.lagrangian_hessian(x.data(), 0.7, lambda.data(), convex.data(), dynamics::FrictionCurvature::kConvex);
