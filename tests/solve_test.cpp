@@ -296,7 +296,7 @@ TEST(Solve, KickWithAndWithoutKneeBendConvergesToOptimalSolutionFound) {
 
 TEST(Solve, ASolveAfterOthersInOneProcessIsBitwiseItsFirst) {
   // MUMPS orders with SCOTCH, whose random state would otherwise carry over from the two solves of
-  // kick_outcome() (the kick solved three times in one process took 107, 166 and 115 iterations).
+  // kick_outcome() and order this one otherwise (src/problem/README.md §12).
   const auto& k = kick_outcome();
   const problem::Case bent = problem::load_case(src("studies/kick.toml"));
   const SolveResult again = solve(bent, load_case_model(bent));

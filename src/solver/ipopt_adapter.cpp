@@ -7,9 +7,9 @@
 
 namespace motopt::solver {
 namespace {
-// The barrier parameter below which no inertia correction is carried and the friction's curvature
-// is exact: the early phase ends there.
-constexpr double kCarryMinMu = 1e-4;
+// The early phase (μ ≥ this, outside restoration): an inertia correction is carried and the
+// friction's curvature may be convex; below it, Ipopt's own Newton steps on the exact Hessian.
+constexpr double kEarlyPhaseMinMu = 1e-4;
 
 bool all_finite(const double* v, int n) {
   return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
@@ -126,12 +126,12 @@ bool IpoptAdapter::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index
   // (a carried δ that decays by halves stalls a warm start at Solved To Acceptable Level).
   // Nor in the restoration phase, whose own regularization ζ·D_R would come on top (a carried δ there
   // let the swing arm's restoration end at a local infeasibility).
+  const bool early = mu >= kEarlyPhaseMinMu && mode != Ipopt::RestorationPhaseMode;
   if (inertia_carry_ > 0.0 && iter > 0) {
     carried_shift_ = regularization_size > 0.0 ? carried_shift_ + regularization_size : carried_shift_ * inertia_carry_;
-    if (carried_shift_ < 1e-20 || mu < kCarryMinMu || mode == Ipopt::RestorationPhaseMode)
-      carried_shift_ = 0.0;  // 1e-20: Ipopt's min_hessian_perturbation
+    if (carried_shift_ < 1e-20 || !early) carried_shift_ = 0.0;  // 1e-20: Ipopt's min_hessian_perturbation
   }
-  convex_friction_now_ = convex_friction_early_ && mu >= kCarryMinMu && mode != Ipopt::RestorationPhaseMode;
+  convex_friction_now_ = convex_friction_early_ && early;
   IterationLog it{iter + iteration_offset_, mode == Ipopt::RestorationPhaseMode, obj_value, inf_pr, inf_du, mu, alpha_pr,
                   seconds_since_start()};
   result_.log.push_back(it);

@@ -2,11 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>  // scotch.h uses the fixed-width integers and FILE without including them
+#include <cstdio>
 #include <filesystem>
 #include <limits>
-
-#include <cstdint>
-#include <cstdio>
 
 #include <IpIpoptApplication.hpp>
 #include <IpRegOptions.hpp>
