@@ -227,6 +227,80 @@ TEST_P(KinematicsPoint, JacobianMatchesCentralDifferencesAndLinkJacobianAtTheLin
   }
 }
 
+/// ∂f/∂q of f = tr(Mᵀ R_W_link) at data's kinematics: tr(Mᵀ [ω_a]× R) for the supporting joints.
+Eigen::VectorXd rotation_gradient(const Model& model, const Data& data, int link, const Matrix3& M) {
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(model.nq);
+  const Matrix3 R = dynamics::link_pose(model, data, link).R;
+  for (int a = 0; a < model.nq; ++a)
+    if (supports(model, link, a)) g[a] = (M.transpose() * skew(data.S[a].head<3>()) * R).trace();
+  return g;
+}
+
+// The closed-form second derivatives of a point, the centre of mass and a linear function of a
+// link's rotation against central differences of their gradients (tested above) along each q_j:
+// gradients of size ~1, truncation h²/6·|f‴| and rounding eps/h, both ≤ 1e-10.
+TEST_P(KinematicsPoint, SecondDerivativesMatchCentralDifferencesOfTheGradients) {
+  const Model model = load_case(GetParam());
+  const int nq = model.nq;
+  Data data(model), kin(model);
+  std::mt19937 rng(106);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Matrix3X J(3, nq), J_com(3, nq);
+  for (int s = 0; s < 2; ++s) {
+    const Eigen::VectorXd q = test::random_state(model, rng).q;
+    const std::vector<LinkPoint> points = random_link_points(model, rng);
+    Matrix3 M;
+    for (int e = 0; e < 9; ++e) M(e / 3, e % 3) = u(rng);
+    const double scale = 0.5 + u(rng) * u(rng);
+    for (const LinkPoint& pt : points) {
+      // From a random symmetric matrix: the functions add to H.
+      const Eigen::MatrixXd R0 = Eigen::MatrixXd::Random(nq, nq), H0 = R0 + R0.transpose();
+      Eigen::MatrixXd H_point = H0, H_com = H0, H_rot = H0;
+      dynamics::forward_kinematics(model, data, q);
+      dynamics::add_point_hessian(model, data, pt.link, pt.p_link, pt.d_W, scale, H_point);
+      dynamics::center_of_mass_jacobian(model, data, J_com);
+      dynamics::add_com_hessian(model, data, J_com, pt.d_W, scale, H_com);
+      dynamics::add_rotation_hessian(model, data, pt.link, M, scale, H_rot);
+      Eigen::MatrixXd fd_point(nq, nq), fd_com(nq, nq), fd_rot(nq, nq);
+      Eigen::VectorXd gp_point(nq), gp_com(nq), gp_rot(nq);
+      for (int j = 0; j < nq; ++j) {
+        Eigen::VectorXd qp = q, qm = q;
+        qp[j] += kStep, qm[j] -= kStep;
+        for (int side = 0; side < 2; ++side) {
+          dynamics::forward_kinematics(model, kin, side == 0 ? qp : qm);
+          dynamics::point_jacobian(model, kin, pt.link, pt.p_link, J);
+          dynamics::center_of_mass_jacobian(model, kin, J_com);
+          const Eigen::VectorXd g_point = J.transpose() * pt.d_W, g_com = J_com.transpose() * pt.d_W;
+          const Eigen::VectorXd g_rot = rotation_gradient(model, kin, pt.link, M);
+          if (side == 0) {
+            gp_point = g_point, gp_com = g_com, gp_rot = g_rot;
+          } else {
+            fd_point.col(j) = scale * (gp_point - g_point) / (2 * kStep);
+            fd_com.col(j) = scale * (gp_com - g_com) / (2 * kStep);
+            fd_rot.col(j) = scale * (gp_rot - g_rot) / (2 * kStep);
+          }
+        }
+      }
+      const std::string where = model.links[pt.link].name + ", state " + std::to_string(s);
+      const auto tol = [](const Eigen::MatrixXd& fd) { return kFdRelTol * std::max(1.0, fd.cwiseAbs().maxCoeff()); };
+      ASSERT_LT((H_point - H0 - fd_point).cwiseAbs().maxCoeff(), tol(fd_point)) << "point, " << where;
+      ASSERT_LT((H_com - H0 - fd_com).cwiseAbs().maxCoeff(), tol(fd_com)) << "centre of mass, " << where;
+      ASSERT_LT((H_rot - H0 - fd_rot).cwiseAbs().maxCoeff(), tol(fd_rot)) << "rotation, " << where;
+      // Symmetric to rounding, and untouched outside the link's support (point, rotation).
+      for (int a = 0; a < nq; ++a)
+        for (int b = 0; b < nq; ++b) {
+          ASSERT_EQ(H_point(a, b) - H0(a, b), H_point(b, a) - H0(b, a)) << where;
+          ASSERT_EQ(H_rot(a, b) - H0(a, b), H_rot(b, a) - H0(b, a)) << where;
+          ASSERT_EQ(H_com(a, b) - H0(a, b), H_com(b, a) - H0(b, a)) << where;
+          if (!supports(model, pt.link, a) || !supports(model, pt.link, b)) {
+            ASSERT_EQ(H_point(a, b), H0(a, b)) << where;
+            ASSERT_EQ(H_rot(a, b), H0(a, b)) << where;
+          }
+        }
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Kinematics, KinematicsPoint,
     ::testing::Values(KinematicsCase{"hrp2.urdf", ""}, KinematicsCase{"hrp2.urdf", "RLEG_LINK5"},

@@ -32,4 +32,23 @@ void point_velocity_gradient(const Model& model, const Data& data, int link, con
                              const Vector3& d_W, Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> dq_out,
                              Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> dqd_out);
 
+/// H (nq × nq, both triangles) += scale · d_W·∂²p_W/∂q² of the point p_link, after
+/// forward_kinematics. Joint a turns every axis below it, so for joints b ≼ a supporting the link
+/// (b an ancestor of a, or a itself): ∂²p_W/∂q_a∂q_b = ω_b × (v_a + ω_a × p_W), ω_b crossed with
+/// the point's Jacobian column a; zero for the other pairs.
+void add_point_hessian(const Model& model, const Data& data, int link, const Vector3& p_link, const Vector3& d_W,
+                       double scale, Eigen::Ref<Eigen::MatrixXd> H);
+
+/// H += scale · d_W·∂²c_W/∂q² of the centre of mass c_W, from its Jacobian J_com
+/// (center_of_mass_jacobian at the same state): ∂²c_W/∂q_a∂q_b = ω_b × J_com,a for b ≼ a, the
+/// subtree-mass-weighted sum of the points' second derivatives.
+void add_com_hessian(const Model& model, const Data& data, const Eigen::Ref<const Eigen::Matrix<double, 3, Eigen::Dynamic>>& J_com,
+                     const Vector3& d_W, double scale, Eigen::Ref<Eigen::MatrixXd> H);
+
+/// H += scale · ∂²tr(Mᵀ R_W_link)/∂q² for a constant 3 × 3 M, after forward_kinematics: with
+/// ∂R/∂q_a = [ω_a]× R, ∂²R/∂q_a∂q_b = [ω_b]×[ω_a]× R for b ≼ a, so with N = R Mᵀ the entry is
+/// ω_bᵀ N ω_a − (ω_b·ω_a) tr N ([x]×[y]× = y xᵀ − (x·y) I).
+void add_rotation_hessian(const Model& model, const Data& data, int link, const Matrix3& M, double scale,
+                          Eigen::Ref<Eigen::MatrixXd> H);
+
 }  // namespace motopt::dynamics

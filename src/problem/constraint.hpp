@@ -74,6 +74,12 @@ class ConstraintFamily {
   virtual double value(const Row& r, const InstantState& st) const = 0;
   /// ∂row/∂q_j, ∂row/∂q̇_j, ∂row/∂q̈_j for j in r.joints, into cq, cqd, cqdd (zeroed here).
   virtual void gradient(const Row& r, InstantState& st, RowScratch& s, double* cq, double* cqd, double* cqdd) const = 0;
+  /// kState rows that depend on q alone may give their curvature in closed form: has_q_hessian(r)
+  /// true, and add_q_hessian adds l · ∂²row/∂q² at st into H_qq (nq × nq, model joint order, both
+  /// triangles). Otherwise the problem differences the row's gradient along r.joints.
+  virtual bool has_q_hessian(const Row& /*r*/) const { return false; }
+  virtual void add_q_hessian(const Row& /*r*/, InstantState& /*st*/, RowScratch& /*s*/, double /*l*/,
+                             Eigen::Ref<Eigen::MatrixXd> /*H_qq*/) const {}
   /// kDynamics rows: multiplier l times the row's y, z and curvatures, added into w.
   virtual void add_dynamics_weights(const Row& /*r*/, const InstantState& /*st*/, double /*l*/, DynamicsWeights& /*w*/) const {}
   virtual void restrict_joints(JointRanges& /*ranges*/) const {}

@@ -525,7 +525,18 @@ void MotionProblem::kinematic_state_gradient(int i, InstantState& st, double tf_
       if (term.curvature() == Curvature::kState) term.add_share_gradient(info(i), st, tf_now, l, s.rows, out);
       return;
     }
-    if (families_[row.family]->curvature() == Curvature::kState) add_row_state_gradient(row, st, l, s, out);
+    const ConstraintFamily& f = *families_[row.family];
+    if (f.curvature() == Curvature::kState && !f.has_q_hessian(row)) add_row_state_gradient(row, st, l, s, out);
+  });
+}
+
+void MotionProblem::add_kinematic_q_hessian(int i, InstantState& st, const double* lambda, Scratch& s,
+                                            Eigen::Ref<Eigen::MatrixXd> H_qq) const {
+  if (!lambda) return;
+  for_each_row_at(i, lambda, [&](const Row& row, double l) {
+    if (row.integral) return;
+    const ConstraintFamily& f = *families_[row.family];
+    if (f.curvature() == Curvature::kState && f.has_q_hessian(row)) f.add_q_hessian(row, st, s.rows, l, H_qq);
   });
 }
 
@@ -539,7 +550,8 @@ int MotionProblem::kinematic_directions(int i, double sigma, const double* lambd
         all = all || integral_term(row)->curvature() == Curvature::kState;
         return;
       }
-      if (families_[row.family]->curvature() == Curvature::kState)
+      const ConstraintFamily& f = *families_[row.family];
+      if (f.curvature() == Curvature::kState && !f.has_q_hessian(row))
         for (int j : row.joints) s.moves[j] = 1;  // a row moves only with the joints of its gradient
     });
   s.directions.clear();
@@ -569,8 +581,10 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
   //   ∂²ℓ/∂s² = Jᵀ diag(∂²ℓ/∂u², ∂²ℓ/∂W²) J (symmetric: its lower triangle, one product)
   //             + ∂²(yᵀu + zᵀW)/∂s∂q in the q columns (y, z fixed: rnea_vjp_q_jacobian)
   //             + the u·q̇ of eq. 20's cross terms + ∂²(yᵀu + zᵀW)/∂q̇² (velocity_hessian)
-  //             + the kState terms' q columns by forward differences of their gradient along the
-  //               joints they depend on (kinematics only);
+  //             + the kState rows' q–q curvature: in closed form for points, the centre of mass
+  //               and orientations (ConstraintFamily::add_q_hessian), otherwise (and for a kState
+  //               criterion) by forward differences of their gradient along the joints they depend
+  //               on (kinematics only);
   // the q columns' (q̇, q̈) rows give the q̇ and q̈ columns' q rows by symmetry (u and W are linear in q̈).
   // Each instant's ∂²ℓ_i/∂s² is computed by one thread into its own matrix, and the sum over the
   // instants is taken in instant order afterwards: the Hessian is bitwise the same whatever the
@@ -613,6 +627,8 @@ void MotionProblem::lagrangian_hessian(const double* x, double sigma, const doub
     dynamics::rnea_vjp_q_jacobian(model_, dd, dw.y, dw.z, s.second_order, s.Hvjp);
     Hq += s.Hvjp;
     if (dw.u_qd != 0.0) Hq.middleRows(nq, nq) += dw.u_qd * dd.dtau_dq;  // ∂²(u_qd u·q̇)/∂q̇∂q
+    // The kState rows with a closed-form curvature (points, the centre of mass, orientations).
+    add_kinematic_q_hessian(i, base, lambda, s, Hs.topLeftCorner(nq, nq));
     // The kState terms: forward differences of their gradient along each joint they depend on, each
     // moved state from the previous one by forward_kinematics_update (q_prev back, q_d moved).
     if (kinematic_directions(i, sigma, lambda, s) > 0) {

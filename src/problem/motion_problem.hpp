@@ -211,10 +211,14 @@ class MotionProblem {
   /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
   void add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s, double* out) const;
   /// The part of instant i's state gradient the Hessian differences along q (3 nq values into out):
-  /// the kState criterion share and rows. Reads only st's kinematics (poses, axes, body
+  /// the kState criterion share and the kState rows without a closed-form curvature. Reads only st's kinematics (poses, axes, body
   /// velocities: dynamics::forward_kinematics with q̇ is enough).
   void kinematic_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
                                 double* out) const;
+  /// H_qq += Σ λ_r ∂²r/∂q² over instant i's kState rows whose family has it in closed form
+  /// (ConstraintFamily::has_q_hessian); kinematic_state_gradient leaves those rows out.
+  void add_kinematic_q_hessian(int i, InstantState& st, const double* lambda, Scratch& s,
+                               Eigen::Ref<Eigen::MatrixXd> H_qq) const;
   /// The joints the kState terms of kinematic_state_gradient depend on, ascending, into
   /// s.directions (every joint with a kState criterion share or integral term at i); their number.
   int kinematic_directions(int i, double sigma, const double* lambda, Scratch& s) const;

@@ -2,6 +2,7 @@
 
 #include <limits>
 
+#include "dynamics/kinematics.hpp"
 #include "dynamics/rnea.hpp"
 #include "problem/case.hpp"
 
@@ -33,6 +34,10 @@ class HalfSpaces final : public ConstraintFamily {
       cq[e] = spec_.half_spaces[r.index].normal.dot(s.J_link.col(r.joints[e]).tail<3>());
       cqd[e] = cqdd[e] = 0.0;
     }
+  }
+  bool has_q_hessian(const Row&) const override { return true; }
+  void add_q_hessian(const Row& r, InstantState& st, RowScratch&, double l, Eigen::Ref<Eigen::MatrixXd> H_qq) const override {
+    dynamics::add_point_hessian(model_, st.data, link_[r.index], Vector3::Zero(), spec_.half_spaces[r.index].normal, l, H_qq);
   }
 
  private:

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 
+#include "dynamics/kinematics.hpp"
 #include "dynamics/rnea.hpp"
 #include "problem/case.hpp"
 #include "problem/constraints/position.hpp"
@@ -42,6 +43,14 @@ class Orientations final : public ConstraintFamily {
       cq[e] = 0.5 * (dA(i, j) - dA(j, i));
       cqd[e] = cqdd[e] = 0.0;
     }
+  }
+  bool has_q_hessian(const Row&) const override { return true; }
+  void add_q_hessian(const Row& r, InstantState& st, RowScratch&, double l, Eigen::Ref<Eigen::MatrixXd> H_qq) const override {
+    // 0.5 (A_ij − A_ji) with A = R0ᵀ R is tr(Mᵀ R) for M = 0.5 R0 (e_i e_jᵀ − e_j e_iᵀ).
+    const int i = (r.component + 2) % 3, j = (r.component + 1) % 3;
+    Matrix3 E = Matrix3::Zero();
+    E(i, j) = 0.5, E(j, i) = -0.5;
+    dynamics::add_rotation_hessian(model_, st.data, link_[r.index], spec_.orientations[r.index].R_target * E, l, H_qq);
   }
 
  private:

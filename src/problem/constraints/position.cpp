@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "dynamics/kinematics.hpp"
 #include "dynamics/rnea.hpp"
 #include "problem/case.hpp"
 
@@ -59,6 +60,13 @@ class Positions final : public ConstraintFamily {
     }
     dynamics::center_of_mass_jacobian(model_, st.data, s.J_com);  // uses st.data's scratch
     for (int e = 0; e < n; ++e) cq[e] = s.J_com(r.component, r.joints[e]);
+  }
+  bool has_q_hessian(const Row&) const override { return true; }
+  void add_q_hessian(const Row& r, InstantState& st, RowScratch& s, double l, Eigen::Ref<Eigen::MatrixXd> H_qq) const override {
+    const Vector3 axis = Vector3::Unit(r.component);
+    if (r.kind == kLink) return dynamics::add_point_hessian(model_, st.data, link_[r.index], Vector3::Zero(), axis, l, H_qq);
+    dynamics::center_of_mass_jacobian(model_, st.data, s.J_com);
+    dynamics::add_com_hessian(model_, st.data, s.J_com, axis, l, H_qq);
   }
 
  private:
