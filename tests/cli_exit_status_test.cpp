@@ -135,11 +135,19 @@ TEST(CliExitStatusTest, RunWithStrictExits4WhenACaseIsNotOptimalAnd3WhenOneFaile
 }
 
 /// SIGTERM and SIGINT from the first milliseconds on end every command with 130, and a stopped
-/// run loses nothing: the same command then finishes the study.
+/// run loses nothing: the same command then finishes the study. The study has more coarse kicks
+/// (about 0.3 s each) than the 14 stops can finish, so each stop finds the run still at work.
 TEST(CliExitStatusTest, AStopAtAnyMomentExits130AndTheRunResumes) {
   const fs::path dir = fresh_dir("stop");
   const std::string db = (dir / "r.sqlite").string();
-  const std::vector<std::string> run = {"run", "tests/data/studies/ci-two.toml", "--jobs", "1", "--quiet", "--db", db};
+  const std::string study = (dir / "s.toml").string();
+  constexpr int kCases = 12;
+  std::ofstream(study) << "name = \"s\"\nbase = \"" MOTOPT_SOURCE_DIR "/studies/kick.toml\"\n"
+                       << "set = { \"motion.npj\" = 7, \"discretization.constraint_instants\" = 7, "
+                          "\"discretization.integration_points\" = 31 }\n"
+                       << "[[grid]]\nname = \"cr\"\n[grid.axes]\n\"friction.cr\" = { linspace = [20.0, 75.0, " << kCases
+                       << "] }\n";
+  const std::vector<std::string> run = {"run", study, "--jobs", "1", "--quiet", "--db", db};
   const std::vector<std::string> solve = {"solve", "studies/kick.toml", "--quiet", "--out", (dir / "solve").string()};
   for (const int ms : {0, 1, 3, 10, 30, 100, 400}) {
     for (const int sig : {SIGTERM, SIGINT}) {
@@ -155,11 +163,11 @@ TEST(CliExitStatusTest, AStopAtAnyMomentExits130AndTheRunResumes) {
   }
   // Nothing was lost: the database (if the runner got as far as creating it) is whole, and the
   // same command solves the rest.
-  const RunResult resume = run_motopt("run tests/data/studies/ci-two.toml --jobs 2 --quiet --db " + shell_quote(db));
+  const RunResult resume = run_motopt("run " + shell_quote(study) + " --jobs 2 --quiet --db " + shell_quote(db));
   EXPECT_EQ(resume.exit_code, 0) << resume.err;
   EXPECT_NE(resume.out.find("failed 0, interrupted 0"), std::string::npos) << resume.out;
   const RunResult done = run_motopt("query " + shell_quote(db) + " \"SELECT count(*) FROM cases WHERE status = 'done'\" --format csv");
-  EXPECT_EQ(done.out, "count(*)\n2\n");
+  EXPECT_EQ(done.out, "count(*)\n" + std::to_string(kCases) + "\n");
 }
 
 TEST(CliExitStatusTest, OutputsThatCannotBeWrittenAreInputErrorsNamingThePath) {
