@@ -174,6 +174,43 @@ TEST(MotionProblem, JointLimitsOnControlPointsHoldAtEveryInstant) {
 }
 
 
+// A warm start from a neighbour with another knee limit: a joint whose end values leave the case's
+// range has every parameter clamped into it (q(t) inside at every t, by the convex hull); a joint
+// whose ends are inside keeps its parameters bit for bit, even an interior one beyond the range (a
+// control point, not a joint value); a fixed joint takes its value; tf is clamped.
+TEST(MotionProblem, FitToJointRangesMovesOnlyTheJointsOutsideTheirRange) {
+  const std::string kick = std::string(MOTOPT_SOURCE_DIR) + "/studies/kick.toml";
+  const Case c = load_case(kick, {"constraints.fixed_joints.value_deg.HEAD_JOINT0=3.0"});
+  const Model model = solver::load_case_model(c);
+  MotionProblem p(c, model);
+  const int n = p.num_variables(), np = p.num_params_per_joint();
+  const int knee = model.joint_index("RLEG_JOINT3"), other = model.joint_index("LLEG_JOINT3");
+  const int head = model.joint_index("HEAD_JOINT0");
+  std::vector<double> x(n);
+  p.initial_point(x.data());
+  const std::vector<double> knee_deg = {10.0, 15.0, 40.0, 19.0, 12.0};  // ends below the 20° limit
+  ASSERT_EQ(np, static_cast<int>(knee_deg.size()));
+  for (int l = 0; l < np; ++l) x[knee * np + l] = knee_deg[l] * kDeg;
+  x[other * np + np / 2] = model.q_max[other] + 0.2;  // interior, beyond the range
+  x[head * np + 1] = 0.1;
+  x[n - 1] = 0.5;  // below tf_min = 0.8 s
+  std::vector<double> fitted = x;
+  EXPECT_EQ(p.fit_to_joint_ranges(fitted.data()), 2);  // the knee and the fixed head joint
+  for (int j = 0; j < model.nq; ++j)
+    for (int l = 0; l < np; ++l) {
+      const double v = fitted[j * np + l];
+      if (j == knee) EXPECT_EQ(v, std::max(knee_deg[l], 20.0) * kDeg) << l;
+      else if (j == head) EXPECT_EQ(v, 3.0 * kDeg) << l;
+      else EXPECT_EQ(v, x[j * np + l]) << model.joint_names[j] << " " << l;
+    }
+  EXPECT_EQ(fitted[n - 1], 0.8);
+  for (const TrajectorySample& s : p.sample(fitted.data(), 1000.0)) ASSERT_GE(s.q[knee], 20.0 * kDeg - 1e-12) << s.t;
+  // Already inside: nothing moves.
+  std::vector<double> again = fitted;
+  EXPECT_EQ(p.fit_to_joint_ranges(again.data()), 0);
+  EXPECT_EQ(again, fitted);
+}
+
 // Velocity limits on the control points of q'(s): linear rows (two per control point with tf
 // free), with exact derivatives; where they hold, |q̇| ≤ q̇_max at every t; slightly below the
 // smallest tf they allow, a row is violated and so is the sampled velocity somewhere.

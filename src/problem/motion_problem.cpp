@@ -238,6 +238,22 @@ void MotionProblem::initial_point(double* x) const {
   if (c_.tf_free) x[n_ - 1] = c_.tf;
 }
 
+int MotionProblem::fit_to_joint_ranges(double* x) const {
+  const int np = spline_.num_params();
+  int moved = 0;
+  for (int j = 0; j < model_.nq; ++j) {
+    double* p = x + j * np;
+    const double lo = ranges_.lo[j], hi = ranges_.hi[j], fixed = ranges_.fixed[j];
+    const bool outside = std::isfinite(fixed) ? std::any_of(p, p + np, [&](double v) { return v != fixed; })
+                                              : p[0] < lo || p[0] > hi || p[np - 1] < lo || p[np - 1] > hi;
+    if (!outside) continue;
+    ++moved;
+    for (int l = 0; l < np; ++l) p[l] = std::isfinite(fixed) ? fixed : std::clamp(p[l], lo, hi);
+  }
+  if (c_.tf_free) x[n_ - 1] = std::clamp(x[n_ - 1], c_.tf_min, c_.tf_max);
+  return moved;
+}
+
 void MotionProblem::jacobian_structure(int* rows, int* cols) const {
   const int np = spline_.num_params();
   for (size_t i = 0; i < rows_.size(); ++i) {

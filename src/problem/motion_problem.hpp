@@ -62,6 +62,12 @@ class MotionProblem {
   void variable_bounds(double* x_l, double* x_u) const;
   void constraint_bounds(double* g_l, double* g_u) const;
   void initial_point(double* x) const;
+  /// A start from another case's x (a warm start) within this case's joint ranges: a joint whose
+  /// end values lie outside its range has all its parameters (the B-spline's control points)
+  /// clamped into it, so q_j(t) is within the range at every t (convex hull) and the motion keeps
+  /// its shape elsewhere; a fixed joint takes its value; tf is clamped to [tf_min, tf_max].
+  /// Returns the number of joints moved.
+  int fit_to_joint_ranges(double* x) const;
   /// Row and column of each Jacobian nonzero (C indexing), in the order jacobian() fills values.
   void jacobian_structure(int* rows, int* cols) const;
   bool row_is_linear(int row) const { return rows_[row].linear; }

@@ -46,8 +46,12 @@ bool IpoptAdapter::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number
                                       Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda, Ipopt::Number* lambda) {
   const auto& ws = options_.warm_start;
   if (init_x) {
-    if (ws && static_cast<int>(ws->x.size()) == n) std::copy(ws->x.begin(), ws->x.end(), x);
-    else problem_.initial_point(x);
+    if (ws && static_cast<int>(ws->x.size()) == n) {
+      std::copy(ws->x.begin(), ws->x.end(), x);
+      problem_.fit_to_joint_ranges(x);  // a neighbour's optimum may lie outside this case's ranges
+    } else {
+      problem_.initial_point(x);
+    }
   }
   if (init_z) {
     if (!ws || static_cast<int>(ws->z_L.size()) != n || static_cast<int>(ws->z_U.size()) != n) return false;

@@ -84,10 +84,12 @@ Model load_case_model(const problem::Case& c) {
 namespace {
 
 /// μ0 from a warm start with multipliers: a neighbour's optimum (a study's --warm-start) starts
-/// near its own barrier's end, 1e-6 (the median warm-started case of studies/knee.toml took 40
-/// iterations instead of 60 with 1e-4, to the same optima; README, "Measured"); the exact phase
-/// after L-BFGS starts from an iterate that is not optimal yet, 1e-4.
-constexpr double kMuInitNeighbour = 1e-6, kMuInitAfterLbfgs = 1e-4;
+/// near where its own barrier ended (Ipopt's monotone μ stops at tol/(barrier_tol_factor + 1),
+/// 9.1e-8 at the default tol), 1e-7: with its x fitted into the case's joint ranges, the
+/// warm-started cases of studies/knee.toml took about half the iterations of μ0 = 1e-6, to the
+/// same optima (README, "Measured"); the exact phase after L-BFGS starts from an iterate that is
+/// not optimal yet, 1e-4.
+constexpr double kMuInitNeighbour = 1e-7, kMuInitAfterLbfgs = 1e-4;
 
 /// One Ipopt run on `problem` from `warm` (or the case's initial point). Appends to result.log.
 Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::MotionProblem& problem, bool exact_hessian,
