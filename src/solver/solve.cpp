@@ -84,11 +84,11 @@ Model load_case_model(const problem::Case& c) {
 namespace {
 
 /// μ0 from a warm start with multipliers: a neighbour's optimum (a study's --warm-start) starts
-/// near where its own barrier ended (Ipopt's monotone μ stops at tol/(barrier_tol_factor + 1),
-/// 9.1e-8 at the default tol), 1e-7: with its x fitted into the case's joint ranges, the
-/// warm-started cases of studies/knee.toml took about half the iterations of μ0 = 1e-6, to the
-/// same optima (README, "Measured"); the exact phase after L-BFGS starts from an iterate that is
-/// not optimal yet, 1e-4.
+/// near where its own barrier ended (Ipopt's monotone μ stops at tol/(barrier_tol_factor + 1):
+/// 2e-8 after a cold start at the default tol, 9.1e-8 after a warm one), 1e-7: with its x fitted
+/// into the case's joint ranges, the warm-started cases of studies/knee.toml took about half the
+/// iterations of μ0 = 1e-6, to the same optima (README, "Measured"); the exact phase after L-BFGS
+/// starts from an iterate that is not optimal yet, 1e-4.
 constexpr double kMuInitNeighbour = 1e-7, kMuInitAfterLbfgs = 1e-4;
 
 /// One Ipopt run on `problem` from `warm` (or the case's initial point). Appends to result.log.
@@ -133,6 +133,10 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
     // and its sweeps (README, "Measured"): 0.1 and 3e-2 wander into higher optima, 3e-3 takes
     // longer; 1e-2 needed 36% fewer iterations than L-BFGS then exact over 38 sweep cases.
     o.SetNumericValue("mu_init", 1e-2);
+    // Each barrier problem solved to 50 μ (Ipopt's 10 μ) before μ decreases: fewer iterations over
+    // the cold kicks and the sweeps (README, "Measured"); μ then ends at tol/51 instead of tol/11.
+    // A warm start begins near the end of a barrier path and keeps Ipopt's 10.
+    o.SetNumericValue("barrier_tol_factor", 50.0);
   }
   for (const auto& [k, v] : c.solver.ipopt_options)
     if (!set_option(*app, k, v))
