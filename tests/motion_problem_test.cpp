@@ -209,6 +209,16 @@ TEST(MotionProblem, FitToJointRangesMovesOnlyTheJointsOutsideTheirRange) {
   std::vector<double> again = fitted;
   EXPECT_EQ(p.fit_to_joint_ranges(again.data()), 0);
   EXPECT_EQ(again, fitted);
+  // An optimum at an active bound, within Ipopt's relaxation of it (1e-8 relative), is inside: its
+  // interior control points below the limit stay; 1e-7 below, the joint is fitted.
+  std::vector<double> at_bound = fitted;
+  at_bound[knee * np] = 20.0 * kDeg - 1e-9, at_bound[knee * np + 1] = 15.0 * kDeg;
+  std::vector<double> kept = at_bound;
+  EXPECT_EQ(p.fit_to_joint_ranges(kept.data()), 0);
+  EXPECT_EQ(kept, at_bound);
+  at_bound[knee * np] = 20.0 * kDeg - 1e-7;
+  EXPECT_EQ(p.fit_to_joint_ranges(at_bound.data()), 1);
+  EXPECT_EQ(at_bound[knee * np + 1], 20.0 * kDeg);
 }
 
 // Velocity limits on the control points of q'(s): linear rows (two per control point with tf

@@ -240,12 +240,17 @@ void MotionProblem::initial_point(double* x) const {
 
 int MotionProblem::fit_to_joint_ranges(double* x) const {
   const int np = spline_.num_params();
+  // Ipopt relaxes every bound by 1e-8 · max(1, |bound|) (its bound_relax_factor), so an optimum
+  // at an active bound may lie that far outside it: such a joint is inside.
+  const auto slack = [](double bound) { return 1e-8 * std::max(1.0, std::abs(bound)); };
   int moved = 0;
   for (int j = 0; j < model_.nq; ++j) {
     double* p = x + j * np;
     const double lo = ranges_.lo[j], hi = ranges_.hi[j], fixed = ranges_.fixed[j];
-    const bool outside = std::isfinite(fixed) ? std::any_of(p, p + np, [&](double v) { return v != fixed; })
-                                              : p[0] < lo || p[0] > hi || p[np - 1] < lo || p[np - 1] > hi;
+    const auto out = [&](double v) { return v < lo - slack(lo) || v > hi + slack(hi); };
+    const bool outside = std::isfinite(fixed)
+                             ? std::any_of(p, p + np, [&](double v) { return std::abs(v - fixed) > slack(fixed); })
+                             : out(p[0]) || out(p[np - 1]);
     if (!outside) continue;
     ++moved;
     for (int l = 0; l < np; ++l) p[l] = std::isfinite(fixed) ? fixed : std::clamp(p[l], lo, hi);

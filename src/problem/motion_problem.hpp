@@ -63,8 +63,8 @@ class MotionProblem {
   void constraint_bounds(double* g_l, double* g_u) const;
   void initial_point(double* x) const;
   /// A start from another case's x (a warm start) within this case's joint ranges: a joint whose
-  /// end values lie outside its range has all its parameters (the B-spline's control points)
-  /// clamped into it, so q_j(t) is within the range at every t (convex hull) and the motion keeps
+  /// end values lie outside its range (by more than Ipopt's bound relaxation, 1e-8 relative) has
+  /// all its parameters (the B-spline's control points) clamped into it, so q_j(t) is within the range at every t (convex hull) and the motion keeps
   /// its shape elsewhere; a fixed joint takes its value; tf is clamped to [tf_min, tf_max].
   /// Returns the number of joints moved.
   int fit_to_joint_ranges(double* x) const;
