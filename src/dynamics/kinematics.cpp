@@ -11,6 +11,17 @@ inline Vector3 point_motion(const Vector6& m, const Vector3& p_W) {
   return m.tail<3>() + m.head<3>().cross(p_W);
 }
 
+/// H(a, b) and H(b, a) += ω_b·c for the joints b ≼ a (a's ancestors and a itself, once on the
+/// diagonal): the pattern of every second derivative below, where turning b turns the axes below it.
+void add_ancestor_axis_products(const Model& model, const Data& data, int a, const Vector3& c,
+                                Eigen::Ref<Eigen::MatrixXd> H) {
+  for (int b : model.support[a]) {
+    const double h = data.S[b].head<3>().dot(c);
+    H(a, b) += h;
+    if (b != a) H(b, a) += h;
+  }
+}
+
 }  // namespace
 
 Vector3 point_position(const Model& model, const Data& data, int link, const Vector3& p_link) {
@@ -58,30 +69,15 @@ void add_point_hessian(const Model& model, const Data& data, int link, const Vec
   const int body = model.links[link].body;
   if (body < 0) return;
   const Vector3 p_W = point_position(model, data, link, p_link);
-  const std::vector<int>& chain = model.support[body];  // root side first: chain[e] ≼ chain[k] for e ≤ k
-  for (size_t k = 0; k < chain.size(); ++k) {
-    const int a = chain[k];
-    // d·(ω_b × J_a) = ω_b·(J_a × d), scaled.
-    const Vector3 c = scale * point_motion(data.S[a], p_W).cross(d_W);
-    for (size_t e = 0; e < k; ++e) {
-      const int b = chain[e];
-      const double h = data.S[b].head<3>().dot(c);
-      H(a, b) += h, H(b, a) += h;
-    }
-    H(a, a) += data.S[a].head<3>().dot(c);
-  }
+  // d·(ω_b × J_a) = ω_b·(J_a × d).
+  for (int a : model.support[body])
+    add_ancestor_axis_products(model, data, a, scale * point_motion(data.S[a], p_W).cross(d_W), H);
 }
 
 void add_com_hessian(const Model& model, const Data& data, const Eigen::Ref<const Eigen::Matrix<double, 3, Eigen::Dynamic>>& J_com,
                      const Vector3& d_W, double scale, Eigen::Ref<Eigen::MatrixXd> H) {
-  for (int a = 0; a < model.nq; ++a) {
-    const Vector3 c = scale * Vector3(J_com.col(a)).cross(d_W);
-    for (int b : model.support[a]) {
-      const double h = data.S[b].head<3>().dot(c);
-      H(a, b) += h;
-      if (b != a) H(b, a) += h;
-    }
-  }
+  for (int a = 0; a < model.nq; ++a)
+    add_ancestor_axis_products(model, data, a, scale * Vector3(J_com.col(a)).cross(d_W), H);
 }
 
 void add_rotation_hessian(const Model& model, const Data& data, int link, const Matrix3& M, double scale,
@@ -90,17 +86,9 @@ void add_rotation_hessian(const Model& model, const Data& data, int link, const 
   if (body < 0) return;
   const Matrix3 N = scale * (link_pose(model, data, link).R * M.transpose());
   const double trace = N.trace();
-  const std::vector<int>& chain = model.support[body];
-  for (size_t k = 0; k < chain.size(); ++k) {
-    const int a = chain[k];
+  for (int a : model.support[body]) {
     const Vector3 w_a = data.S[a].head<3>();
-    const Vector3 c = N * w_a - trace * w_a;  // entry (a, b) = ω_b·c
-    for (size_t e = 0; e < k; ++e) {
-      const int b = chain[e];
-      const double h = data.S[b].head<3>().dot(c);
-      H(a, b) += h, H(b, a) += h;
-    }
-    H(a, a) += w_a.dot(c);
+    add_ancestor_axis_products(model, data, a, N * w_a - trace * w_a, H);
   }
 }
 

@@ -64,9 +64,9 @@ class MotionProblem {
   void initial_point(double* x) const;
   /// A start from another case's x (a warm start) within this case's joint ranges: a joint whose
   /// end values lie outside its range (by more than Ipopt's bound relaxation, 1e-8 relative) has
-  /// all its parameters (the B-spline's control points) clamped into it, so q_j(t) is within the range at every t (convex hull) and the motion keeps
-  /// its shape elsewhere; a fixed joint takes its value; tf is clamped to [tf_min, tf_max].
-  /// Returns the number of joints moved.
+  /// all its parameters (the B-spline's control points) clamped into it, so q_j(t) is within the
+  /// range at every t (convex hull) and the motion keeps its shape elsewhere; a fixed joint takes
+  /// its value; tf is clamped to [tf_min, tf_max]. Returns the number of joints moved.
   int fit_to_joint_ranges(double* x) const;
   /// Row and column of each Jacobian nonzero (C indexing), in the order jacobian() fills values.
   void jacobian_structure(int* rows, int* cols) const;
@@ -217,8 +217,8 @@ class MotionProblem {
   /// out (3 nq, the state gradient) += scale · ∂row/∂(q, q̇, q̈) at st.
   void add_row_state_gradient(const Row& row, InstantState& st, double scale, Scratch& s, double* out) const;
   /// The part of instant i's state gradient the Hessian differences along q (3 nq values into out):
-  /// the kState criterion share and the kState rows without a closed-form curvature. Reads only st's kinematics (poses, axes, body
-  /// velocities: dynamics::forward_kinematics with q̇ is enough).
+  /// the kState criterion share and the kState rows without a closed-form curvature. Reads only
+  /// st's kinematics (poses, axes, body velocities: dynamics::forward_kinematics with q̇ is enough).
   void kinematic_state_gradient(int i, InstantState& st, double tf, double sigma, const double* lambda, Scratch& s,
                                 double* out) const;
   /// H_qq += Σ λ_r ∂²r/∂q² over instant i's kState rows whose family has it in closed form
