@@ -38,6 +38,8 @@ using test::slurp;
 const std::string kSource = MOTOPT_SOURCE_DIR;
 const std::string kBinary = MOTOPT_BINARY;
 const std::string kStudy = "studies/ci-small.toml";  // 4 cases
+// 12 cases: more than finish between a run's first done case and a kill that follows it.
+const std::string kKilledStudy = "tests/data/studies/ci-twelve.toml";
 constexpr double kTimeout = 120.0;                    // s, for anything we wait for
 constexpr double kGoneTimeout = 5.0;                  // s, for every process of a run to end
 
@@ -306,26 +308,26 @@ bool wait_first_done(MpiRun& run, const fs::path& db) {
   return false;
 }
 
-/// The local reference: ci-small with two workers (the same results as one, tested elsewhere).
-const Rows& local_rows() {
-  static const Rows r = [] {
-    const fs::path db = fresh_dir("local") / "local.sqlite";
-    const test::RunResult run = test::run_motopt("run " + kStudy + " --jobs 2 --db " + test::shell_quote(db.string()) + " --quiet");
-    timing("local run ci-small --jobs 2 (the reference)", run.wall);
-    EXPECT_EQ(run.exit_code, 0) << run.err;
-    return rows(db).value_or(Rows{});
-  }();
-  return r;
+/// The local reference: the study with two workers (the same results as one, tested elsewhere).
+const Rows& local_rows(const std::string& study) {
+  static std::map<std::string, Rows> by_study;
+  if (auto it = by_study.find(study); it != by_study.end()) return it->second;
+  const fs::path db = fresh_dir("local_" + std::to_string(by_study.size())) / "local.sqlite";
+  const test::RunResult run = test::run_motopt("run " + study + " --jobs 2 --db " + test::shell_quote(db.string()) + " --quiet");
+  timing("local run " + study + " --jobs 2 (the reference)", run.wall);
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  return by_study[study] = rows(db).value_or(Rows{});
 }
 
-/// The rows are the local run's: every case done, the same Ipopt status, energy, iterations, x.
-void expect_local_rows(const fs::path& db) {
-  const Rows& ref = local_rows();
-  ASSERT_EQ(ref.size(), 4u);
+/// The rows are the local run's: every case (`cases` of them) done, the same Ipopt status,
+/// energy, iterations, x.
+void expect_local_rows(const fs::path& db, const std::string& study = kStudy, size_t cases = 4) {
+  const Rows& ref = local_rows(study);
+  ASSERT_EQ(ref.size(), cases);
   std::string error;
   const auto got = rows(db, &error);
   ASSERT_TRUE(got) << db << ": " << error;
-  ASSERT_EQ(got->size(), 4u);
+  ASSERT_EQ(got->size(), cases);
   for (const auto& [hash, row] : ref) {
     SCOPED_TRACE("case " + hash);
     ASSERT_EQ(got->count(hash), 1u);
@@ -334,8 +336,8 @@ void expect_local_rows(const fs::path& db) {
   }
 }
 
-std::vector<std::string> run_args(const fs::path& db) {
-  return {"run", kStudy, "--mpi", "--jobs", "1", "--db", db.string(), "--quiet"};
+std::vector<std::string> run_args(const fs::path& db, const std::string& study = kStudy) {
+  return {"run", study, "--mpi", "--jobs", "1", "--db", db.string(), "--quiet"};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -362,14 +364,14 @@ TEST(CliMpiTest, ARankKilledWithSigkillEndsTheJobAndTheSameCommandResumesToTheLo
   const fs::path db = fresh_dir("killed") / "mpi.sqlite";
   long long done_at_kill = -1;
   {
-    MpiRun run(3, run_args(db), unique_tag("killed"));
+    MpiRun run(3, run_args(db, kKilledStudy), unique_tag("killed"));
     ASSERT_TRUE(wait_first_done(run, db)) << run.err();
     const std::optional<pid_t> rank1 = run.rank_pid(1);
     ASSERT_TRUE(rank1) << "rank 1 not found";
     ASSERT_EQ(::kill(*rank1, SIGKILL), 0);
     const auto st = run.wait(kTimeout);
     ASSERT_TRUE(st) << "mpirun still running " << kTimeout << " s after rank 1 was killed";
-    timing("mpirun -n 3 run ci-small --mpi until rank 1 is killed", run.wall());
+    timing("mpirun -n 3 run ci-twelve --mpi until rank 1 is killed", run.wall());
     EXPECT_FALSE(WIFEXITED(*st) && WEXITSTATUS(*st) == 0) << exit_text(*st);
     const auto left = wait_gone(run.tag(), kGoneTimeout);
     EXPECT_TRUE(left.empty()) << left.size() << " process(es) of the job alive " << kGoneTimeout
@@ -378,20 +380,20 @@ TEST(CliMpiTest, ARankKilledWithSigkillEndsTheJobAndTheSameCommandResumesToTheLo
     done_at_kill = count(db, "done");
   }
   EXPECT_GE(done_at_kill, 1);
-  EXPECT_LT(done_at_kill, 4);
+  EXPECT_LT(done_at_kill, 12);
   // Whatever was done has its result; nothing half written.
   const auto after = rows(db);
   ASSERT_TRUE(after);
   for (const auto& [hash, row] : *after) EXPECT_EQ(row[0] == "done", row[2] != "NULL") << hash;
 
-  MpiRun resume(3, run_args(db), unique_tag("resumed"));
+  MpiRun resume(3, run_args(db, kKilledStudy), unique_tag("resumed"));
   const auto st = resume.wait(kTimeout);
   ASSERT_TRUE(st);
   timing("the same command again (resume)", resume.wall());
   ASSERT_TRUE(WIFEXITED(*st) && WEXITSTATUS(*st) == 0) << exit_text(*st) << "\n" << resume.err();
   EXPECT_TRUE(contains(resume.out(), "already done " + std::to_string(done_at_kill))) << resume.out();
   EXPECT_TRUE(wait_gone(resume.tag(), kGoneTimeout).empty());
-  expect_local_rows(db);
+  expect_local_rows(db, kKilledStudy, 12);
 }
 
 TEST(CliMpiTest, SigtermToMpirunStopsEveryRankAndTheSameCommandResumes) {
