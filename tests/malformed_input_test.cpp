@@ -507,6 +507,7 @@ std::vector<Row> table() {
       {"set_inertia_carry_nan", "solver.inertia_carry=nan"},
       {"set_deferred_family_unknown", "solver.deferred_family=\"contact_rows\""},
       {"set_friction_curvature_unknown", "solver.friction_curvature=\"concave\""},
+      {"set_initial_curvature_unknown", "solver.initial_curvature=\"flipped\""},
   };
   for (const auto& [name, kv] : sets) {
     const std::string key = std::string(kv).substr(0, std::string(kv).find('='));

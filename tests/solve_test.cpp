@@ -6,6 +6,9 @@
 #include <random>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include "dynamics/rnea.hpp"
 #include "problem/motion_problem.hpp"
 #include "solver/ipopt_adapter.hpp"
@@ -79,7 +82,7 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
   };
   SolveOptions o;
   SolveResult r;
-  IpoptAdapter plain(p, o, r, true, 0, 0.0, 0.0, false);
+  IpoptAdapter plain(p, o, r, true, 0, 0.0, 0.0, false, false);
   const std::vector<double> exact = hessian_after(plain, {0.0, 0.3, 0.2});  // no carry: the problem's Hessian
   std::vector<double> direct(nnz);
   p.lagrangian_hessian(x.data(), 0.7, lambda.data(), direct.data());
@@ -92,15 +95,15 @@ TEST(IpoptAdapter, CarriesTheInertiaCorrectionOnTheHessianDiagonalAndLetsItDecay
       {{0.9, 0.3, 0.0, 0.2}, 0.3 * 0.5 + 0.2},
       {{0.9, 0.3, 0.0, 0.2, 0.0}, (0.3 * 0.5 + 0.2) * 0.5}};
   for (const auto& [regularizations, carried] : cases) {
-    IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5, false);
+    IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5, false, false);
     const std::vector<double> h = hessian_after(a, regularizations);
     for (int e = 0; e < nnz; ++e)
       ASSERT_EQ(h[e], rows[e] == cols[e] ? exact[e] + carried : exact[e])
           << "entry (" << rows[e] << ", " << cols[e] << ") after " << regularizations.size() << " iterations";
   }
-  IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5, false);
+  IpoptAdapter a(p, o, r, true, 0, 0.0, 0.5, false, false);
   EXPECT_EQ(hessian_after(a, {0.9, 0.3}, true), exact) << "a correction carried below μ = 1e-4";
-  IpoptAdapter b(p, o, r, true, 0, 0.0, 0.5, false);
+  IpoptAdapter b(p, o, r, true, 0, 0.0, 0.5, false, false);
   b.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
   b.intermediate_callback(Ipopt::RegularMode, 1, 0, 0, 0, 1e-2, 0, 0.3, 0, 0, 0, nullptr, nullptr);
   b.intermediate_callback(Ipopt::RestorationPhaseMode, 2, 0, 0, 0, 1e-2, 0, 0.3, 0, 0, 0, nullptr, nullptr);
@@ -128,12 +131,49 @@ TEST(IpoptAdapter, UsesTheConvexFrictionCurvatureWhileMuIsLargeAndOutsideRestora
     a.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, h.data());
     return h;
   };
-  IpoptAdapter early(p, o, r, true, 0, 0.0, 0.0, true);
+  IpoptAdapter early(p, o, r, true, 0, 0.0, 0.0, true, false);
   EXPECT_EQ(hessian_at(early, Ipopt::RegularMode, 1e-2), convex) << "μ = 1e-2";
   EXPECT_EQ(hessian_at(early, Ipopt::RegularMode, 1e-5), exact) << "μ = 1e-5";
   EXPECT_EQ(hessian_at(early, Ipopt::RestorationPhaseMode, 1e-2), exact) << "restoration";
-  IpoptAdapter off(p, o, r, true, 0, 0.0, 0.0, false);
+  IpoptAdapter off(p, o, r, true, 0, 0.0, 0.0, false, false);
   EXPECT_EQ(hessian_at(off, Ipopt::RegularMode, 1e-2), exact) << "friction_curvature = exact";
+}
+
+TEST(IpoptAdapter, ReflectsTheNegativeCurvatureOfTheRunsFirstHessianOnly) {
+  CoarseKick k(7, 0.3);
+  problem::MotionProblem& p = k.p;
+  const int n = k.n, m = k.m, nnz = k.nnz;
+  std::vector<double>& x = k.x, &lambda = k.lambda;
+  std::vector<double> exact(nnz);
+  p.lagrangian_hessian(x.data(), 0.7, lambda.data(), exact.data());
+  std::vector<Ipopt::Index> rows(nnz), cols(nnz);
+  p.hessian_structure(rows.data(), cols.data());
+  auto dense = [&](const std::vector<double>& v) {
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+    for (int e = 0; e < nnz; ++e) H(rows[e], cols[e]) = H(cols[e], rows[e]) = v[e];
+    return H;
+  };
+  const Eigen::MatrixXd H = dense(exact);
+  const Eigen::VectorXd lambda_H = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues();
+  ASSERT_LT(lambda_H.minCoeff(), -1e-3 * lambda_H.maxCoeff()) << "a positive Hessian at this x: the test checks nothing";
+  SolveOptions o;
+  SolveResult r;
+  IpoptAdapter reflecting(p, o, r, true, 0, 0.0, 0.0, false, true);
+  std::vector<double> first(nnz), second(nnz);
+  reflecting.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
+  reflecting.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, first.data());
+  reflecting.intermediate_callback(Ipopt::RegularMode, 0, 0, 0, 0, 1e-2, 0, 0, 0, 0, 0, nullptr, nullptr);
+  reflecting.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, second.data());
+  // |H| = (H²)^½, by the Schur method of Eigen's matrix functions: no eigen-decomposition of H.
+  const Eigen::MatrixXd abs_H = (H * H).sqrt();
+  EXPECT_LT((dense(first) - abs_H).cwiseAbs().maxCoeff(), 1e-8 * abs_H.cwiseAbs().maxCoeff());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dense(first)).eigenvalues().minCoeff(),
+            -1e-10 * lambda_H.cwiseAbs().maxCoeff());
+  EXPECT_EQ(second, exact) << "the second Hessian";
+  IpoptAdapter plain(p, o, r, true, 0, 0.0, 0.0, false, false);
+  plain.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, rows.data(), cols.data(), nullptr);
+  plain.eval_h(n, x.data(), true, 0.7, m, lambda.data(), true, nnz, nullptr, nullptr, first.data());
+  EXPECT_EQ(first, exact) << "initial_curvature = exact";
 }
 
 // solver.deferred_family: the swing arm with its actuator rows, where they are active (tf 0.45 s)

@@ -184,6 +184,12 @@ void read_case(CaseReader& r, Case& c, const std::string& base_dir) {
       "exact Hessian: the friction's curvature in q̇ (y_j times the second derivative of eq. 12's atan, "
       "negative where y_j q̇_j > 0). convex_early: only its nonnegative part while μ ≥ 1e-4 outside "
       "restoration, the exact one afterwards; exact: the exact one throughout");
+  // Written to the resolved table only when given, so the cases that leave it out keep their hash.
+  o.initial_curvature = solver.optional_choice(
+      "initial_curvature", "reflected", {"reflected", "exact"},
+      "exact Hessian from a cold start: the curvature of the first Newton step. reflected: the Hessian "
+      "at the initial point with each negative eigenvalue replaced by its magnitude, the later steps "
+      "on the Hessian as it is; exact: as it is from the first step (Ipopt's inertia correction)");
   const std::string& file = r.file();
   o.ipopt_options = solver.text_map("ipopt", "raw Ipopt options (they override motopt's)",
                                     [&](const toml::node& v, const std::string& key) { return ipopt_option_text(file, v, key); });

@@ -67,6 +67,10 @@ struct SolverOptions {
   // The friction's curvature in the exact Hessian: "convex_early" keeps only its nonnegative part
   // while μ ≥ 1e-4 (outside restoration), "exact" never does (solver/ipopt_adapter.cpp).
   std::string friction_curvature = "convex_early";
+  // The first step of a cold start with the exact Hessian: "reflected" takes it on the Hessian at
+  // the initial point with its negative eigenvalues replaced by their magnitudes, "exact" on the
+  // Hessian as it is, with Ipopt's inertia correction (solver/ipopt_adapter.cpp).
+  std::string initial_curvature = "reflected";
   std::map<std::string, std::string> ipopt_options;  // extra raw Ipopt options
 };
 

@@ -5,6 +5,8 @@
 
 #include <IpIpoptCalculatedQuantities.hpp>
 
+#include "solver/curvature.hpp"
+
 namespace motopt::solver {
 namespace {
 // The early phase (μ ≥ this, outside restoration): an inertia correction is carried and the
@@ -18,9 +20,10 @@ bool all_finite(const double* v, int n) {
 
 IpoptAdapter::IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result,
                            bool exact_hessian, int iteration_offset, double t0, double inertia_carry,
-                           bool convex_friction_early)
+                           bool convex_friction_early, bool reflect_first_curvature)
     : problem_(problem), options_(options), result_(result), t0_(t0), exact_hessian_(exact_hessian),
       iteration_offset_(iteration_offset), inertia_carry_(exact_hessian ? inertia_carry : 0.0),
+      reflect_next_hessian_(exact_hessian && reflect_first_curvature),
       convex_friction_early_(exact_hessian && convex_friction_early) {}
 
 double IpoptAdapter::seconds_since_start() const { return steady_seconds() - t0_; }
@@ -95,7 +98,7 @@ bool IpoptAdapter::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt:
   return all_finite(values, nele_jac);
 }
 
-bool IpoptAdapter::eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+bool IpoptAdapter::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
                           const Ipopt::Number* lambda, bool, Ipopt::Index nele_hess, Ipopt::Index* iRow,
                           Ipopt::Index* jCol, Ipopt::Number* values) {
   if (!exact_hessian_) return false;
@@ -104,6 +107,8 @@ bool IpoptAdapter::eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Num
     hessian_diagonal_.clear();
     for (Ipopt::Index e = 0; e < nele_hess; ++e)
       if (iRow[e] == jCol[e]) hessian_diagonal_.push_back(e);
+    hessian_rows_.assign(iRow, iRow + nele_hess), hessian_cols_.assign(jCol, jCol + nele_hess);
+    if (reflect_next_hessian_) dense_hessian_.resize(n, n);
     return true;
   }
   // Early (μ ≥ 1e-4), the friction's atan contributes only its nonnegative curvature: its concave
@@ -112,6 +117,18 @@ bool IpoptAdapter::eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Num
   problem_.lagrangian_hessian(x, obj_factor, lambda, values,
                               convex_friction_now_ ? dynamics::FrictionCurvature::kConvex
                                                    : dynamics::FrictionCurvature::kExact);
+  // A cold start's first step: at the initial guess the kick's Hessian has 14 negative eigenvalues,
+  // down to −30, and the inertia correction that makes it positive (δ = 100) would shorten the
+  // step in every direction; reflected, the step follows each direction's own curvature. The later
+  // steps use the Hessian as it is (README, "Measured": fewer iterations over the cold kicks).
+  if (reflect_next_hessian_) {
+    reflect_next_hessian_ = false;
+    Eigen::MatrixXd& H = dense_hessian_;
+    H.setZero(n, n);
+    for (Ipopt::Index e = 0; e < nele_hess; ++e) H(hessian_rows_[e], hessian_cols_[e]) = H(hessian_cols_[e], hessian_rows_[e]) = values[e];
+    reflect_negative_curvature(H);
+    for (Ipopt::Index e = 0; e < nele_hess; ++e) values[e] = H(hessian_rows_[e], hessian_cols_[e]);
+  }
   // Ipopt 3.11 factorizes with δ = 0 first and then with growing δ·I until the KKT matrix has the
   // right inertia; the kick's Hessian is indefinite at most iterates, so that costs several
   // factorizations an iteration. Starting from the δ that worked last makes the first one succeed

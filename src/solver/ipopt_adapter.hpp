@@ -18,8 +18,11 @@ class IpoptAdapter : public Ipopt::TNLP {
   /// `inertia_carry`: the factor of the carried inertia correction (eval_h), 0 for none.
   /// `convex_friction_early`: while μ ≥ 1e-4 outside restoration, the Hessian with only the
   /// nonnegative part of the friction's curvature (MotionProblem::lagrangian_hessian's kConvex).
+  /// `reflect_first_curvature`: the run's first Hessian with its negative eigenvalues reflected
+  /// (reflect_negative_curvature), for the first step of a cold start.
   IpoptAdapter(problem::MotionProblem& problem, const SolveOptions& options, SolveResult& result, bool exact_hessian,
-               int iteration_offset, double t0, double inertia_carry, bool convex_friction_early);
+               int iteration_offset, double t0, double inertia_carry, bool convex_friction_early,
+               bool reflect_first_curvature);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override;
@@ -57,6 +60,9 @@ class IpoptAdapter : public Ipopt::TNLP {
   int iteration_offset_;
   double inertia_carry_;
   std::vector<int> hessian_diagonal_;  // the entries (r, r) among the Hessian's values
+  std::vector<int> hessian_rows_, hessian_cols_;  // (row, column) of each of the Hessian's values
+  Eigen::MatrixXd dense_hessian_;      // workspace of the reflected first Hessian
+  bool reflect_next_hessian_;          // the next Hessian is the run's first and is to be reflected
   double carried_shift_ = 0.0;         // δ_carried, added to the Hessian's diagonal
   bool convex_friction_early_;
   bool convex_friction_now_ = false;   // this iterate is in the early phase (set by intermediate_callback)

@@ -125,6 +125,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   o.SetNumericValue("acceptable_tol", c.solver.acceptable_tol);
   o.SetIntegerValue("max_iter", max_iter);
   o.SetNumericValue("max_cpu_time", c.solver.max_cpu_time);
+  bool cold_exact = false;
   if (warm && !warm->z_L.empty()) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("mu_init", warm_mu_init);
@@ -137,6 +138,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
     // the cold kicks and the sweeps (README, "Measured"); μ then ends at tol/51 instead of tol/11.
     // A warm start begins near the end of a barrier path and keeps Ipopt's 10.
     o.SetNumericValue("barrier_tol_factor", 50.0);
+    cold_exact = true;
   }
   for (const auto& [k, v] : c.solver.ipopt_options)
     if (!set_option(*app, k, v))
@@ -146,7 +148,8 @@ Ipopt::ApplicationReturnStatus run_ipopt(const problem::Case& c, problem::Motion
   phase.warm_start = warm;
   const int offset = result.log.empty() ? 0 : result.log.back().iter + 1;
   Ipopt::SmartPtr<IpoptAdapter> nlp = new IpoptAdapter(problem, phase, result, exact_hessian, offset, t0, c.solver.inertia_carry,
-                                                       c.solver.friction_curvature == "convex_early");
+                                                       c.solver.friction_curvature == "convex_early",
+                                                       cold_exact && c.solver.initial_curvature == "reflected");
   // SCOTCH's random generator lives as long as the process: restarted, every Ipopt run orders its
   // KKT matrix as a fresh process's first run does, so a solve is the same in any process.
   SCOTCH_randomReset();
