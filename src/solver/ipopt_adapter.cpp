@@ -117,15 +117,16 @@ bool IpoptAdapter::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::N
   problem_.lagrangian_hessian(x, obj_factor, lambda, values,
                               convex_friction_now_ ? dynamics::FrictionCurvature::kConvex
                                                    : dynamics::FrictionCurvature::kExact);
-  // A cold start's first step: at the initial guess the kick's Hessian has 14 negative eigenvalues,
-  // down to −30, and the inertia correction that makes it positive (δ = 100) would shorten the
-  // step in every direction; reflected, the step follows each direction's own curvature. The later
-  // steps use the Hessian as it is (README, "Measured": fewer iterations over the cold kicks).
+  // A cold start's first step: at the initial guess the Hessian is strongly indefinite, and the
+  // inertia correction δ·I that makes it positive would shorten the step in every direction;
+  // reflected (|λ|), the step follows each eigen-direction's own curvature. The later steps use
+  // the Hessian as it is (src/problem/README.md §9).
   if (reflect_next_hessian_) {
     reflect_next_hessian_ = false;
     Eigen::MatrixXd& H = dense_hessian_;
     H.setZero(n, n);
-    for (Ipopt::Index e = 0; e < nele_hess; ++e) H(hessian_rows_[e], hessian_cols_[e]) = H(hessian_cols_[e], hessian_rows_[e]) = values[e];
+    for (Ipopt::Index e = 0; e < nele_hess; ++e)
+      H(hessian_rows_[e], hessian_cols_[e]) = H(hessian_cols_[e], hessian_rows_[e]) = values[e];
     reflect_negative_curvature(H);
     for (Ipopt::Index e = 0; e < nele_hess; ++e) values[e] = H(hessian_rows_[e], hessian_cols_[e]);
   }
