@@ -20,18 +20,24 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 KNEES = {"bent": 20.0, "free": -2.0}  # constraints.joint_limits.lower_deg.RLEG_JOINT3
 
 
+def solve_kick(build, out, sets):
+    """`motopt solve studies/kick.toml --quiet --threads 1 --out OUT` with `--set` each of SETS;
+    result.json's result (exits naming the command when motopt exits other than 0 or 4)."""
+    cmd = [os.path.join(build, "motopt"), "solve", os.path.join(ROOT, "studies", "kick.toml"), "--quiet",
+           "--threads", "1", "--out", out]
+    for kv in sets:
+        cmd += ["--set", kv]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode not in (0, 4):
+        sys.exit(f"{' '.join(cmd)}: exit {p.returncode}: {p.stderr.strip()}")
+    with open(os.path.join(out, "result.json")) as f:
+        return json.load(f)["result"]
+
+
 def solve(build, knee, tf, extra):
     with tempfile.TemporaryDirectory() as out:
-        cmd = [os.path.join(build, "motopt"), "solve", os.path.join(ROOT, "studies", "kick.toml"), "--quiet",
-               "--threads", "1", "--out", out, "--set", f"motion.tf={tf}",
-               "--set", f"constraints.joint_limits.lower_deg.RLEG_JOINT3={KNEES[knee]}"]
-        for kv in extra:
-            cmd += ["--set", kv]
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        if p.returncode not in (0, 4):
-            sys.exit(f"{' '.join(cmd)}: exit {p.returncode}: {p.stderr.strip()}")
-        with open(os.path.join(out, "result.json")) as f:
-            r = json.load(f)["result"]
+        r = solve_kick(build, out, [f"motion.tf={tf}", f"constraints.joint_limits.lower_deg.RLEG_JOINT3={KNEES[knee]}"]
+                       + extra)
     t = r["time"]
     hess = t.get("hessian", float("nan"))
     return {

@@ -12,14 +12,11 @@ whose offsets made up most of those steps (lg(μ) as Ipopt prints it); with --ev
 """
 import argparse
 import collections
-import json
 import os
 import re
-import subprocess
-import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from cold_solves import ROOT, solve_kick  # this folder is on sys.path when a script of it runs
 ITER_LINE = re.compile(r"^\s*(\d+)r?\s+\S+\s+\S+\s+\S+\s+(-?\d+\.\d)\s")
 
 
@@ -31,20 +28,12 @@ def main():
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as out:
         log = os.path.join(out, "ipopt.txt")
-        cmd = [os.path.join(a.build, "motopt"), "solve", os.path.join(ROOT, "studies", "kick.toml"), "--quiet",
-               "--threads", "1", "--out", out, "--set", f'solver.ipopt.output_file="{log}"',
-               "--set", "solver.ipopt.file_print_level=8"]
-        for kv in a.set:
-            cmd += ["--set", kv]
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        if p.returncode not in (0, 4):
-            sys.exit(f"{' '.join(cmd)}: exit {p.returncode}: {p.stderr.strip()}")
-        with open(os.path.join(out, "result.json")) as f:
-            r = json.load(f)["result"]
-        text = open(log).read()
+        r = solve_kick(a.build, out, [f'solver.ipopt.output_file="{log}"', "solver.ipopt.file_print_level=8"] + a.set)
+        with open(log) as f:
+            text = f.read()
     n = len(r["x"])
     joints = r["joints"]
-    per_joint = (n - 1) // len(joints) if (n - 1) % len(joints) == 0 else n // len(joints)
+    per_joint = n // len(joints)  # x: each joint's spline parameters, then tf when it is free
     block = re.compile(r'DenseVector "curr_x" with %d elements:\n((?:.*\n){%d})' % (n, n))
     xs = [[float(line.split("=")[-1]) for line in b.strip().split("\n")] for b in block.findall(text)]
     # The step from iterate k to k + 1 is taken at the μ printed on iteration k + 1's line.
