@@ -107,8 +107,10 @@ bool IpoptAdapter::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::N
     hessian_diagonal_.clear();
     for (Ipopt::Index e = 0; e < nele_hess; ++e)
       if (iRow[e] == jCol[e]) hessian_diagonal_.push_back(e);
-    hessian_rows_.assign(iRow, iRow + nele_hess), hessian_cols_.assign(jCol, jCol + nele_hess);
-    if (reflect_next_hessian_) dense_hessian_.resize(n, n);
+    if (reflect_next_hessian_) {
+      hessian_rows_.assign(iRow, iRow + nele_hess), hessian_cols_.assign(jCol, jCol + nele_hess);
+      dense_hessian_.resize(n, n);
+    }
     return true;
   }
   // Early (μ ≥ 1e-4), the friction's atan contributes only its nonnegative curvature: its concave

@@ -60,8 +60,9 @@ class IpoptAdapter : public Ipopt::TNLP {
   int iteration_offset_;
   double inertia_carry_;
   std::vector<int> hessian_diagonal_;  // the entries (r, r) among the Hessian's values
-  std::vector<int> hessian_rows_, hessian_cols_;  // (row, column) of each of the Hessian's values
-  Eigen::MatrixXd dense_hessian_;      // workspace of the reflected first Hessian
+  // The reflected first Hessian's index map, (row, column) of each value, and its dense workspace.
+  std::vector<int> hessian_rows_, hessian_cols_;
+  Eigen::MatrixXd dense_hessian_;
   bool reflect_next_hessian_;          // the next Hessian is the run's first and is to be reflected
   double carried_shift_ = 0.0;         // δ_carried, added to the Hessian's diagonal
   bool convex_friction_early_;
